@@ -1,0 +1,49 @@
+"""What a render returns: the images, the camera, and the ground truth of every object."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import Intrinsics
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A box resting on the table: its centre, its yaw about world z and its size."""
+
+    body_id: int
+    name: str
+    color_name: str
+    size_m: tuple  # (sx, sy, sz) along the box's own x, y, z axes
+    position_m: tuple  # world centre of the box
+    yaw_rad: float
+    pose_world: np.ndarray = field(repr=False)  # 4x4, the box frame in the world
+
+    def top_center_world(self):
+        """World centre of the top face."""
+        return self.pose_world[:3, 3] + self.pose_world[:3, 2] * self.size_m[2] / 2
+
+    def top_axes_world(self):
+        """The top face's two edge directions (box x and y) as world unit 3-vectors."""
+        return self.pose_world[:3, 0].copy(), self.pose_world[:3, 1].copy()
+
+    def top_corners_world(self):
+        """(4, 3) world corners of the top face, counter-clockwise seen from above."""
+        c, (ax, ay) = self.top_center_world(), self.top_axes_world()
+        hx, hy = self.size_m[0] / 2, self.size_m[1] / 2
+        return np.array([c + sx * hx * ax + sy * hy * ay
+                         for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One rendered view. depth is true z-depth along the optical axis, in metres."""
+
+    rgb: np.ndarray = field(repr=False)  # (H, W, 3) uint8, RGB
+    depth: np.ndarray = field(repr=False)  # (H, W) float32, metres
+    segmentation: np.ndarray = field(repr=False)  # (H, W) int32 pybullet body ids, -1 = none
+    intrinsics: Intrinsics
+    camera_pose_world: np.ndarray = field(repr=False)  # 4x4, OpenCV axes
+    objects: list
+    joint_positions_rad: np.ndarray = field(repr=False)
+    table_top_z_m: float = 0.0
