@@ -48,6 +48,26 @@ def _color(color):
     return str(name), tuple(float(c) for c in rgb)
 
 
+def tiny_renderer_projection(intrinsics, near_m, far_m):
+    """The OpenGL projection (pybullet's column-major list) that renders exactly `intrinsics`.
+
+    Measured, not documented: with a symmetric frustum the TinyRenderer's pixel (u, v) sees the
+    ray of OpenCV pixel (u - W/2 + cx, v - H/2 + 1 + cy) for cx = (W-1)/2, cy = (H-1)/2, i.e.
+    cx = W/2 and cy = H/2 - 1. Shifting the frustum (the third column) puts every ray where
+    the intrinsics say, so cx = (W-1)/2, cy = (H-1)/2 hold to a small fraction of a pixel.
+    """
+    w, h = intrinsics.width, intrinsics.height
+    shift_x = (w - 2 * intrinsics.cx) / w
+    shift_y = 2 * (intrinsics.cy - h / 2 + 1) / h
+    P = np.array([
+        [2 * intrinsics.fx / w, 0, shift_x, 0],
+        [0, 2 * intrinsics.fy / h, shift_y, 0],
+        [0, 0, (far_m + near_m) / (near_m - far_m), 2 * far_m * near_m / (near_m - far_m)],
+        [0, 0, -1, 0],
+    ])
+    return P.T.flatten().tolist()
+
+
 class Scene:
     """The world. Use as a context manager, or call close() to disconnect."""
 
@@ -157,7 +177,8 @@ class Scene:
         T_world_cam = self.camera_pose_world()
         # OpenGL's camera looks along -z with y up: flip OpenCV's y and z.
         view = np.diag([1.0, -1.0, -1.0, 1.0]) @ np.linalg.inv(T_world_cam)
-        projection = p.computeProjectionMatrixFOV(self.fov_deg, w / h, self.near_m, self.far_m)
+        intrinsics = self.intrinsics(w, h)
+        projection = tiny_renderer_projection(intrinsics, self.near_m, self.far_m)
         _, _, rgba, buffer, seg = p.getCameraImage(
             w, h, viewMatrix=view.T.flatten().tolist(), projectionMatrix=projection,
             renderer=p.ER_TINY_RENDERER, shadow=int(self.shadows), lightDirection=[0.4, 0.2, 1.0],
@@ -168,7 +189,7 @@ class Scene:
         depth = self.far_m * self.near_m / (self.far_m - (self.far_m - self.near_m) * buffer)
         return Frame(rgb=rgb, depth=depth.astype(np.float32),
                      segmentation=np.asarray(seg, dtype=np.int32).reshape(h, w),
-                     intrinsics=self.intrinsics(w, h), camera_pose_world=T_world_cam,
+                     intrinsics=intrinsics, camera_pose_world=T_world_cam,
                      objects=list(self.objects), joint_positions_rad=self.q_rad.copy(),
                      table_top_z_m=TABLE_TOP_Z_M)
 
