@@ -74,7 +74,8 @@ class Scene:
     def __init__(self, seed=0, n_blocks=3, sizes=0.05, colors=("orange", "red", "yellow"),
                  width=640, height=480, fov_deg=60.0, near_m=0.01, far_m=5.0,
                  area_half_extents_m=BLOCK_AREA_HALF_EXTENTS_M, min_gap_m=0.02, shadows=False):
-        if isinstance(sizes, (int, float)) or np.ndim(sizes) == 1:
+        # One size for every block (an edge, or (sx, sy, sz) numbers), or one size per block.
+        if np.isscalar(sizes) or all(np.isscalar(s) for s in sizes) and len(sizes) == 3:
             sizes = [sizes] * n_blocks
         if len(sizes) != n_blocks:
             raise ValueError(f"sizes: expected one size or {n_blocks}, got {len(sizes)}")
