@@ -1,0 +1,22 @@
+add_library(graspfind_core STATIC
+  src/types.cpp
+  src/gradient.cpp
+  src/objects.cpp
+  src/search.cpp
+  src/spatial_hash.cpp
+  src/score.cpp
+  src/select.cpp
+  src/pipeline.cpp
+)
+add_library(graspfind::core ALIAS graspfind_core)
+target_include_directories(graspfind_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(graspfind_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(graspfind_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS})
+graspfind_warnings(graspfind_core)
+
+if((GRASPFIND_BUILD_CLI OR GRASPFIND_BUILD_FUZZERS) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
+  add_subdirectory(cli)
+endif()
+if(GRASPFIND_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()

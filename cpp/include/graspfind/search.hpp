@@ -1,0 +1,43 @@
+// Stage 2: antipodal contact pairs, the report's search made physical.
+//
+// From every edge pixel p1 (magnitude >= edge_threshold) the search walks inward, against the
+// gradient (the gradient of depth points from the nearer surface to the farther one, so
+// "inward" is onto the object), one pixel of the dominant axis at a time, up to the gripper's
+// maximum opening. It starts only on the near side of a depth step, so the contact lies on the
+// object. While walking, the surface must stay flat: each depth lies within
+// flatness_tolerance_m of the plane fitted to the depths walked so far (fitted in inverse depth,
+// which is exactly affine along an image line for a plane). The walk ends at the first pixel
+// that leaves that plane:
+//   - nearer than the plane: something stands in front, no pair;
+//   - farther (a depth step, or the crease where a top face turns into a side face that a
+//     tilted camera sees): the last flat pixel is the partner p2, kept only if the gradient there
+//     points the opposite way (within antipodal_tolerance of pi) and both contact normals lie in
+//     the friction cone (half-angle atan(friction_coef)) around the closing line p1 -> p2.
+// Pairs whose walk meets invalid depth or the image border are dropped, and so are pairs whose
+// midpoint lies on no object (objects.hpp). Each kept pair is a Candidate with the report's
+// centre (p1 + p2) / 2, width |p2 - p1| and angle (pi/2 - atan2(dy, dx)) mod pi, y up.
+// With a camera the maximum opening in pixels is max_opening_m * fx / z at p1 and the minimum
+// width min_width_m likewise; without one, max_opening_px and min_width_px.
+#pragma once
+
+#include "graspfind/gradient.hpp"
+#include "graspfind/objects.hpp"
+#include "graspfind/types.hpp"
+
+#include <optional>
+#include <vector>
+
+namespace graspfind {
+
+//! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
+double grasp_angle(double du, double dv);
+
+// The search on a precomputed gradient and object labels (the pipeline's path).
+std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
+                                    const std::optional<Camera>& camera, const Config& config);
+
+// The whole stage from the images: gradient, object labels, search.
+std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                                       const Config& config);
+
+}  // namespace graspfind

@@ -1,0 +1,150 @@
+// The types every stage shares: image views over caller-owned buffers, the camera, the
+// configuration with the report's values as defaults, and the candidate and grasp records.
+//
+// Conventions (see README "Conventions"):
+//   pixels   (u, v): u the column (right), v the row (down); a pixel's centre is at integers.
+//   camera   OpenCV axes: x right, y down, z forward along the optical axis; metres.
+//   angle    in [0, pi), the report's convention angle = (pi/2 - atan2(dy, dx)) mod pi for a
+//            closing direction (dx, dy) with y up; in pixel coordinates the jaws close along
+//            (sin(angle), -cos(angle)). 0: jaws close vertically on screen.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace graspfind {
+
+enum class DepthType { float32, float64 };
+
+// A non-owning view of a depth image in metres, rows and columns at any byte strides, so a
+// numpy array (C order, Fortran order or a slice) is read without a copy. Values that are 0,
+// NaN, inf or negative mean "no reading".
+struct DepthView {
+    const void* data = nullptr;
+    int rows = 0;
+    int cols = 0;
+    std::ptrdiff_t row_stride = 0;  //!< bytes between rows
+    std::ptrdiff_t col_stride = 0;  //!< bytes between columns
+    DepthType type = DepthType::float32;
+
+    double at(int row, int col) const {
+        const auto* p = static_cast<const unsigned char*>(data) + row * row_stride + col * col_stride;
+        return type == DepthType::float32 ? static_cast<double>(*reinterpret_cast<const float*>(p))
+                                          : *reinterpret_cast<const double*>(p);
+    }
+    bool empty() const { return rows == 0 || cols == 0; }
+};
+
+// Views over contiguous C-order buffers, for C++ callers and tests.
+DepthView view_of(const std::vector<float>& depth, int rows, int cols);
+DepthView view_of(const std::vector<double>& depth, int rows, int cols);
+
+// A non-owning view of an RGB image, 8 bits a channel, channels in R, G, B order.
+struct RgbView {
+    const std::uint8_t* data = nullptr;
+    int rows = 0;
+    int cols = 0;
+    std::ptrdiff_t row_stride = 0;      //!< bytes between rows
+    std::ptrdiff_t col_stride = 0;      //!< bytes between columns
+    std::ptrdiff_t channel_stride = 1;  //!< bytes between R, G and B
+
+    std::uint8_t at(int row, int col, int channel) const {
+        return data[row * row_stride + col * col_stride + channel * channel_stride];
+    }
+    bool empty() const { return data == nullptr || rows == 0 || cols == 0; }
+};
+
+RgbView view_of(const std::vector<std::uint8_t>& rgb, int rows, int cols);
+
+// Pinhole intrinsics in pixels, OpenCV axes. Without distortion: the caller undistorts.
+struct Camera {
+    double fx = 0.0;
+    double fy = 0.0;
+    double cx = 0.0;
+    double cy = 0.0;
+
+    //! The camera-frame point seen at pixel (u, v) with z-depth z (metres).
+    Eigen::Vector3d backproject(double u, double v, double z) const {
+        return {(u - cx) * z / fx, (v - cy) * z / fy, z};
+    }
+};
+void validate(const Camera& camera);  // throws std::invalid_argument naming the field
+
+// A hue interval in degrees [0, 360); lo > hi wraps through 0 (red).
+struct HueRange {
+    double lo_deg = 0.0;
+    double hi_deg = 0.0;
+};
+
+// How the search decides that a pair's midpoint lies on an object.
+enum class ObjectTest {
+    automatic,   //!< color when an RGB image is given, foreground otherwise
+    color,       //!< the report's test: hue in object_hues, saturated and bright enough
+    foreground,  //!< depth at least foreground_min_height_m in front of the supporting plane
+};
+
+// Every parameter of the pipeline, the report's values as defaults. Pixel-valued fields are the
+// fallbacks used without a camera; with a camera the metric fields are converted per candidate
+// at its own depth (width_px = width_m * fx / z).
+struct Config {
+    // search
+    double edge_threshold = 0.015;      //!< min gradient magnitude, metres per pixel (report)
+    double antipodal_tolerance = 0.2;   //!< rad; partner direction within this of pi (report)
+    double friction_coef = 0.5;         //!< Coulomb friction; contact normals inside the cone
+    double max_opening_m = 0.10;        //!< gripper's maximum opening (report: 10 cm)
+    double min_width_m = 0.005;         //!< narrower spans are noise, not objects
+    double max_opening_px = 90.0;       //!< without a camera (the report's qhigh value)
+    double min_width_px = 4.0;          //!< without a camera
+    double flatness_tolerance_m = 0.004;  //!< surface between contacts within this of a plane
+    double contact_length_m = 0.01;     //!< each contact's edge straight over this length (a finger pad)
+    double contact_length_px = 8.0;     //!< without a camera
+    ObjectTest object_test = ObjectTest::automatic;
+    std::vector<HueRange> object_hues = {{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}};  //!< red, orange, yellow
+    double min_saturation = 0.35;       //!< HSV saturation in [0, 1] of an object's colour
+    double min_value = 0.15;            //!< HSV value in [0, 1] of an object's colour
+    double foreground_min_height_m = 0.01;  //!< in front of the supporting plane, metres of depth
+    // score
+    double similarity_radius_m = 0.03;    //!< centres closer than this are similar
+    double similarity_radius_px = 28.0;   //!< without a camera
+    double similarity_angle_tolerance = 0.2;  //!< rad, angles compared mod pi
+    double similarity_width_tolerance_m = 0.01;
+    double similarity_width_tolerance_px = 9.0;  //!< without a camera
+    double range_weight = 1.0;  //!< weight of the report's "ranges" term (central grasps win)
+    // select
+    int grasps_per_object = 2;  //!< the report takes the two best grasps of every object
+    int min_object_area_px = 30;  //!< smaller connected regions are not objects
+};
+void validate(const Config& config);  // throws std::invalid_argument naming the field
+
+// A pair of antipodal contacts found by the search.
+struct Candidate {
+    Eigen::Vector2d center = Eigen::Vector2d::Zero();  //!< (u, v) pixels, midpoint of p1 and p2
+    double angle = 0.0;     //!< rad in [0, pi), see the convention above
+    double width_px = 0.0;  //!< pixel distance between the contacts
+    Eigen::Vector2i p1 = Eigen::Vector2i::Zero();  //!< first contact (u, v)
+    Eigen::Vector2i p2 = Eigen::Vector2i::Zero();  //!< second contact (u, v)
+    double depth = 0.0;     //!< metres at the centre
+    int object_id = 0;      //!< connected object region the centre lies on, from 1
+};
+
+// The similarity of one candidate to all others (score stage).
+struct Score {
+    int support = 0;          //!< how many other candidates are similar to it
+    double balance_px = 0.0;  //!< how far similar grasps reach on its less-covered side
+    double score = 0.0;       //!< support + range_weight * balance_px / radius_px
+};
+
+// A selected grasp: the candidate, its score and, with a camera, its metric size and pose.
+struct Grasp : Candidate {
+    double score = 0.0;
+    int support = 0;
+    std::optional<double> width_m;           //!< 3-D distance between the contacts
+    std::optional<Eigen::Matrix4d> pose;     //!< camera frame: origin at the centre, z approach, x closing
+};
+
+}  // namespace graspfind

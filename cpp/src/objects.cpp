@@ -1,0 +1,156 @@
+#include "graspfind/objects.hpp"
+
+#include "graspfind/gradient.hpp"
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace graspfind {
+namespace {
+
+struct Sample {
+    double u, v, w;  // w = 1 / z
+};
+
+// The plane through three samples, or none when they are collinear in (u, v).
+std::optional<Eigen::Vector3d> plane_through(const Sample& s0, const Sample& s1, const Sample& s2) {
+    Eigen::Matrix3d a;
+    a << s0.u, s0.v, 1.0, s1.u, s1.v, 1.0, s2.u, s2.v, 1.0;
+    if (std::abs(a.determinant()) < 1e-9) return std::nullopt;
+    return Eigen::Vector3d(a.partialPivLu().solve(Eigen::Vector3d(s0.w, s1.w, s2.w)));
+}
+
+bool inlier(const Eigen::Vector3d& p, const Sample& s, double tolerance_m) {
+    const double w = p[0] * s.u + p[1] * s.v + p[2];
+    return w > 0.0 && std::abs(1.0 / w - 1.0 / s.w) <= tolerance_m;
+}
+
+bool in_hue_range(double hue, const HueRange& range) {
+    return range.lo_deg <= range.hi_deg ? (hue >= range.lo_deg && hue <= range.hi_deg)
+                                        : (hue >= range.lo_deg || hue <= range.hi_deg);
+}
+
+}  // namespace
+
+SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
+    const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(depth.rows) * depth.cols / 4000.0)));
+    std::vector<Sample> samples;
+    for (int r = step / 2; r < depth.rows; r += step) {
+        for (int c = step / 2; c < depth.cols; c += step) {
+            const double z = depth.at(r, c);
+            if (valid_depth(z)) samples.push_back({static_cast<double>(c), static_cast<double>(r), 1.0 / z});
+        }
+    }
+    SupportPlane plane;
+    if (samples.size() < 3) return plane;
+
+    std::mt19937 rng(20261214u);  // fixed: the same frame always gives the same plane
+    const auto pick = [&] { return samples[rng() % samples.size()]; };
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
+    std::size_t best_inliers = 0;
+    for (int iteration = 0; iteration < 200; ++iteration) {
+        const auto p = plane_through(pick(), pick(), pick());
+        if (!p) continue;
+        const auto inliers = static_cast<std::size_t>(
+            std::count_if(samples.begin(), samples.end(), [&](const Sample& s) { return inlier(*p, s, tolerance_m); }));
+        if (inliers > best_inliers) {
+            best_inliers = inliers;
+            best = *p;
+        }
+    }
+    if (best_inliers < std::max<std::size_t>(3, samples.size() / 4)) return plane;
+
+    // Least squares on the inliers of the best hypothesis.
+    Eigen::MatrixX3d a(static_cast<Eigen::Index>(best_inliers), 3);
+    Eigen::VectorXd w(static_cast<Eigen::Index>(best_inliers));
+    Eigen::Index row = 0;
+    for (const Sample& s : samples) {
+        if (!inlier(best, s, tolerance_m)) continue;
+        a.row(row) << s.u, s.v, 1.0;
+        w[row++] = s.w;
+    }
+    const Eigen::Vector3d refined = a.topRows(row).colPivHouseholderQr().solve(w.head(row));
+    plane.a = refined[0];
+    plane.b = refined[1];
+    plane.c = refined[2];
+    plane.found = true;
+    return plane;
+}
+
+bool is_object_color(std::uint8_t r8, std::uint8_t g8, std::uint8_t b8, const Config& config) {
+    const double r = r8 / 255.0, g = g8 / 255.0, b = b8 / 255.0;
+    const double value = std::max({r, g, b});
+    const double chroma = value - std::min({r, g, b});
+    if (value < config.min_value || value <= 0.0 || chroma / value < config.min_saturation || chroma <= 0.0) {
+        return false;
+    }
+    double hue;  // OpenCV's RGB -> HSV, in degrees
+    if (value == r) {
+        hue = 60.0 * (g - b) / chroma;
+    } else if (value == g) {
+        hue = 120.0 + 60.0 * (b - r) / chroma;
+    } else {
+        hue = 240.0 + 60.0 * (r - g) / chroma;
+    }
+    if (hue < 0.0) hue += 360.0;
+    return std::any_of(config.object_hues.begin(), config.object_hues.end(),
+                       [&](const HueRange& range) { return in_hue_range(hue, range); });
+}
+
+ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
+    if (config.object_test == ObjectTest::automatic) {
+        return rgb.empty() ? ObjectTest::foreground : ObjectTest::color;
+    }
+    if (config.object_test == ObjectTest::color && rgb.empty()) {
+        throw std::invalid_argument("rgb: config.object_test is color, which needs an RGB image; pass rgb or use "
+                                    "object_test foreground");
+    }
+    return config.object_test;
+}
+
+ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Config& config) {
+    cv::Mat1b mask(depth.rows, depth.cols, std::uint8_t{0});
+    if (resolved_object_test(config, rgb) == ObjectTest::color) {
+        for (int r = 0; r < depth.rows; ++r) {
+            auto* m = mask.ptr<std::uint8_t>(r);
+            for (int c = 0; c < depth.cols; ++c) {
+                m[c] = is_object_color(rgb.at(r, c, 0), rgb.at(r, c, 1), rgb.at(r, c, 2), config) ? 1 : 0;
+            }
+        }
+    } else {
+        const SupportPlane plane = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+        if (plane.found) {
+            for (int r = 0; r < depth.rows; ++r) {
+                auto* m = mask.ptr<std::uint8_t>(r);
+                for (int c = 0; c < depth.cols; ++c) {
+                    const double z = depth.at(r, c);
+                    const double z_plane = plane.depth_at(c, r);
+                    // Behind the camera, the plane's depth is negative: everything there is in front.
+                    const bool in_front = z_plane <= 0.0 || z_plane - z >= config.foreground_min_height_m;
+                    m[c] = valid_depth(z) && in_front ? 1 : 0;
+                }
+            }
+        }
+    }
+
+    ObjectLabels out;
+    cv::Mat stats, centroids;
+    const int n = cv::connectedComponentsWithStats(mask, out.labels, stats, centroids, 8, CV_32S);
+    // Renumber the components that are large enough as 1..count, in scan order.
+    std::vector<int> renumber(static_cast<std::size_t>(n), 0);
+    for (int i = 1; i < n; ++i) {
+        if (stats.at<int>(i, cv::CC_STAT_AREA) >= config.min_object_area_px) renumber[static_cast<std::size_t>(i)] = ++out.count;
+    }
+    for (int r = 0; r < out.labels.rows; ++r) {
+        int* l = out.labels.ptr<int>(r);
+        for (int c = 0; c < out.labels.cols; ++c) l[c] = renumber[static_cast<std::size_t>(l[c])];
+    }
+    return out;
+}
+
+}  // namespace graspfind

@@ -1,0 +1,111 @@
+#include "graspfind/pipeline.hpp"
+
+#include "graspfind/gradient.hpp"
+#include "graspfind/objects.hpp"
+#include "graspfind/score.hpp"
+#include "graspfind/search.hpp"
+#include "graspfind/select.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace graspfind {
+namespace {
+
+std::string shape(int rows, int cols) { return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")"; }
+
+// The point seen at pixel (u, v), if its depth is valid and the pixel inside the image.
+std::optional<Eigen::Vector3d> point_at(const DepthView& depth, const Camera& camera, int u, int v) {
+    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return std::nullopt;
+    const double z = depth.at(v, u);
+    if (!valid_depth(z)) return std::nullopt;
+    return camera.backproject(u, v, z);
+}
+
+// Unit normal of the surface at (u, v) pointing towards the camera, from the points
+// `reach` pixels away on either side.
+std::optional<Eigen::Vector3d> surface_normal(const DepthView& depth, const Camera& camera, int u, int v) {
+    constexpr int reach = 2;
+    const auto left = point_at(depth, camera, u - reach, v), right = point_at(depth, camera, u + reach, v);
+    const auto up = point_at(depth, camera, u, v - reach), down = point_at(depth, camera, u, v + reach);
+    if (!left || !right || !up || !down) return std::nullopt;
+    Eigen::Vector3d n = (*right - *left).cross(*down - *up);
+    if (!(n.norm() > 0.0)) return std::nullopt;
+    n.normalize();
+    return n;  // (x right) x (y down) = z forward: flip below so it faces the camera
+}
+
+}  // namespace
+
+void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                  const Config& config) {
+    if (depth.data == nullptr || depth.empty()) {
+        throw std::invalid_argument("depth: the image is empty " + shape(depth.rows, depth.cols));
+    }
+    if (rgb.data != nullptr && (rgb.rows != depth.rows || rgb.cols != depth.cols)) {
+        throw std::invalid_argument("rgb: shape " + shape(rgb.rows, rgb.cols) + " does not match depth " +
+                                    shape(depth.rows, depth.cols));
+    }
+    if (camera) validate(*camera);
+    validate(config);
+    resolved_object_test(config, rgb);  // throws when colour is asked for without rgb
+}
+
+std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                              const Config& config, int n_best) {
+    check_inputs(depth, rgb, camera, config);
+    if (n_best < 1) throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
+    const Gradient gradient = depth_gradient(depth, false);
+    const ObjectLabels objects = label_objects(depth, rgb, config);
+    const std::vector<Candidate> candidates = search_pairs(depth, gradient, objects, camera, config);
+    const Similarity similarity = similarity_for(candidates, camera, config);
+    const std::vector<Score> scores = score_candidates(candidates, similarity);
+    std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
+    if (camera) {
+        for (Grasp& g : grasps) attach_pose(g, depth, *camera);
+    }
+    return grasps;
+}
+
+void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera) {
+    const auto p1 = point_at(depth, camera, grasp.p1.x(), grasp.p1.y());
+    const auto p2 = point_at(depth, camera, grasp.p2.x(), grasp.p2.y());
+    if (!p1 || !p2) return;  // the search only emits contacts on valid depth
+    grasp.width_m = (*p2 - *p1).norm();
+
+    const Eigen::Vector3d origin = camera.backproject(grasp.center.x(), grasp.center.y(), grasp.depth);
+    const int u = static_cast<int>(std::lround(grasp.center.x())), v = static_cast<int>(std::lround(grasp.center.y()));
+    Eigen::Vector3d approach = origin.normalized();  // the viewing ray, if no normal
+    if (const auto n = surface_normal(depth, camera, u, v)) {
+        approach = n->dot(origin) > 0.0 ? *n : Eigen::Vector3d(-*n);  // into the surface, away from the camera
+    }
+    Eigen::Vector3d closing = *p2 - *p1;
+    closing -= closing.dot(approach) * approach;
+    if (!(closing.norm() > 0.0)) return;
+    closing.normalize();
+
+    Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+    pose.block<3, 1>(0, 0) = closing;
+    pose.block<3, 1>(0, 1) = approach.cross(closing);
+    pose.block<3, 1>(0, 2) = approach;
+    pose.block<3, 1>(0, 3) = origin;
+    grasp.pose = pose;
+}
+
+Eigen::MatrixXd grasps_to_array(const std::vector<Grasp>& grasps) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    Eigen::MatrixXd out(static_cast<Eigen::Index>(grasps.size()),
+                        static_cast<Eigen::Index>(grasp_array_columns().size()));
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+        const Grasp& g = grasps[i];
+        out.row(static_cast<Eigen::Index>(i)) << g.center.x(), g.center.y(), g.angle, g.width_px, g.score, g.support,
+            g.object_id, g.depth, g.width_m.value_or(nan), g.p1.x(), g.p1.y(), g.p2.x(), g.p2.y(),
+            g.pose ? 1.0 : 0.0;
+    }
+    return out;
+}
+
+}  // namespace graspfind

@@ -1,0 +1,193 @@
+#include "graspfind/search.hpp"
+
+#include "graspfind/pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace graspfind {
+namespace {
+
+// Least-squares line w(s) = a + b s through the inverse depths walked so far.
+class LineFit {
+public:
+    void add(double s, double w) {
+        n_ += 1.0;
+        s_ += s;
+        w_ += w;
+        ss_ += s * s;
+        sw_ += s * w;
+    }
+    //! The depth the line predicts at s; with a single point, that point's depth.
+    double depth_at(double s) const {
+        const double det = n_ * ss_ - s_ * s_;
+        if (n_ < 2.0 || det <= 0.0) return n_ / w_;
+        const double b = (n_ * sw_ - s_ * w_) / det;
+        const double a = (w_ - b * s_) / n_;
+        return 1.0 / (a + b * s);
+    }
+
+private:
+    double n_ = 0.0, s_ = 0.0, w_ = 0.0, ss_ = 0.0, sw_ = 0.0;
+};
+
+// Angle between two unit vectors, in [0, pi].
+double angle_between(double ax, double ay, double bx, double by) {
+    return std::acos(std::clamp(ax * bx + ay * by, -1.0, 1.0));
+}
+
+struct Limits {
+    double max_px;
+    double min_px;
+    double contact_px;
+};
+
+Limits limits_at(double z, const std::optional<Camera>& camera, const Config& config) {
+    if (!camera) return {config.max_opening_px, config.min_width_px, config.contact_length_px};
+    const double px_per_m = camera->fx / z;
+    return {config.max_opening_m * px_per_m, config.min_width_m * px_per_m, config.contact_length_m * px_per_m};
+}
+
+}  // namespace
+
+double grasp_angle(double du, double dv) {
+    // y up: dy = -dv. (pi/2 - atan2(dy, dx)) lies in [-pi/2, 3pi/2]; fold it into [0, pi).
+    double angle = std::fmod(M_PI / 2 - std::atan2(-dv, du), M_PI);
+    if (angle < 0.0) angle += M_PI;
+    if (angle >= M_PI) angle = 0.0;
+    return angle;
+}
+
+std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
+                                    const std::optional<Camera>& camera, const Config& config) {
+    const int rows = depth.rows, cols = depth.cols;
+    const float threshold = static_cast<float>(config.edge_threshold);
+    const double cone = std::atan(config.friction_coef);
+    std::vector<Candidate> out;
+    // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
+    // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
+    // the normal is the sum of the gradients within 2 pixels that agree with (gx0, gy0), the
+    // pixel's own gradient or, where the walk ends, the direction expected there. False when
+    // no gradient there agrees.
+    auto normal_at = [&](int r, int c, double gx0, double gy0, double& nu, double& nv) {
+        double sx = 0.0, sy = 0.0;
+        for (int y = std::max(0, r - 2); y <= std::min(rows - 1, r + 2); ++y) {
+            const float* gx = gradient.gx.ptr<float>(y);
+            const float* gy = gradient.gy.ptr<float>(y);
+            for (int x = std::max(0, c - 2); x <= std::min(cols - 1, c + 2); ++x) {
+                if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
+                    sx += gx[x];
+                    sy += gy[x];
+                }
+            }
+        }
+        const double m = std::hypot(sx, sy);
+        if (!(m > 0.0)) return false;
+        nu = sx / m;
+        nv = -sy / m;
+        return true;
+    };
+    // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
+    // pad needs: at half that length along the edge on both sides the normal still agrees.
+    // This rejects box corners, whose smoothed normal points along the diagonal.
+    auto on_straight_edge = [&](int r, int c, double nu, double nv, double half_length_px) {
+        for (const double side : {-1.0, 1.0}) {
+            const int x = static_cast<int>(std::lround(c - side * nv * half_length_px));
+            const int y = static_cast<int>(std::lround(r + side * nu * half_length_px));
+            if (x < 0 || y < 0 || x >= cols || y >= rows) return false;
+            double mu, mv;
+            if (!normal_at(y, x, nu, -nv, mu, mv) || angle_between(mu, mv, nu, nv) > config.antipodal_tolerance) {
+                return false;
+            }
+        }
+        return true;
+    };
+    for (int r = 1; r + 1 < rows; ++r) {
+        const float* mag_row = gradient.magnitude.ptr<float>(r);
+        for (int c = 1; c + 1 < cols; ++c) {
+            if (!(mag_row[c] >= threshold)) continue;
+            double n1u, n1v;
+            if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
+            // Walk inward (-n1), one pixel of the dominant axis per step: no pixel twice.
+            const double dominant = std::max(std::abs(n1u), std::abs(n1v));
+            const double su = -n1u / dominant, sv = -n1v / dominant;
+            const double step_px = 1.0 / dominant;
+            const double z1 = depth.at(r, c);
+            const Limits limits = limits_at(z1, camera, config);
+            if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2)) continue;
+            const int max_steps = static_cast<int>(limits.max_px / step_px);
+
+            // Start only on the near side of the step: if the first inward pixel is itself an
+            // edge pointing our way, p1 is on the far (background) side.
+            {
+                const int u = static_cast<int>(std::lround(c + su)), v = static_cast<int>(std::lround(r + sv));
+                if (gradient.magnitude(v, u) >= threshold) {
+                    double nu, nv;
+                    if (normal_at(v, u, gradient.gx(v, u), gradient.gy(v, u), nu, nv) &&
+                        angle_between(nu, nv, n1u, n1v) <= config.antipodal_tolerance) {
+                        continue;
+                    }
+                }
+            }
+
+            LineFit fit;
+            fit.add(0.0, 1.0 / z1);
+            int last_u = c, last_v = r;
+            for (int k = 1; k <= max_steps + 1; ++k) {
+                const int u = static_cast<int>(std::lround(c + su * k));
+                const int v = static_cast<int>(std::lround(r + sv * k));
+                if (u < 1 || v < 1 || u + 1 >= cols || v + 1 >= rows) break;
+                const double z = depth.at(v, u);
+                if (!valid_depth(z)) break;  // the span would cross a hole
+                const double s = k * step_px;
+                const double predicted = fit.depth_at(s);
+                if (std::abs(z - predicted) <= config.flatness_tolerance_m) {
+                    if (k > max_steps) break;  // still on the surface past the maximum opening
+                    fit.add(s, 1.0 / z);
+                    last_u = u;
+                    last_v = v;
+                    continue;
+                }
+                if (z < predicted) break;  // something in front of the surface
+                // The surface falls away: (last_u, last_v) is the partner. Its normal is read
+                // where the depth changes, at (u, v), expecting it opposite to p1's (a diagonal
+                // walk can step over the one-pixel outer band of a step edge).
+                double n2u, n2v;
+                if (!normal_at(v, u, -n1u, n1v, n2u, n2v)) break;
+                if (angle_between(n2u, n2v, -n1u, -n1v) > config.antipodal_tolerance) break;
+                const double du = last_u - c, dv = last_v - r;
+                const double width = std::hypot(du, dv);
+                if (width < limits.min_px || width > limits.max_px || width <= 0.0) break;
+                const double eu = du / width, ev = dv / width;
+                if (angle_between(n1u, n1v, -eu, -ev) > cone || angle_between(n2u, n2v, eu, ev) > cone) break;
+                if (!on_straight_edge(v, u, n2u, n2v, limits.contact_px / 2)) break;
+
+                Candidate cand;
+                cand.p1 = {c, r};
+                cand.p2 = {last_u, last_v};
+                cand.center = {(c + last_u) / 2.0, (r + last_v) / 2.0};
+                cand.width_px = width;
+                cand.angle = grasp_angle(du, dv);
+                const int cu = static_cast<int>(std::lround(cand.center.x()));
+                const int cv = static_cast<int>(std::lround(cand.center.y()));
+                cand.object_id = objects.labels(cv, cu);
+                if (cand.object_id == 0) break;  // the midpoint is on no object
+                const double zc = depth.at(cv, cu);
+                cand.depth = valid_depth(zc) ? zc : (z1 + depth.at(last_v, last_u)) / 2.0;
+                out.push_back(cand);
+                break;
+            }
+        }
+    }
+    return out;
+}
+
+std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                                       const Config& config) {
+    check_inputs(depth, rgb, camera, config);
+    const Gradient gradient = depth_gradient(depth, false);
+    const ObjectLabels objects = label_objects(depth, rgb, config);
+    return search_pairs(depth, gradient, objects, camera, config);
+}
+
+}  // namespace graspfind

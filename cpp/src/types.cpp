@@ -1,0 +1,112 @@
+#include "graspfind/types.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace graspfind {
+namespace {
+
+std::string number(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    return buf;
+}
+
+template <typename T>
+DepthView contiguous_view(const std::vector<T>& depth, int rows, int cols, DepthType type) {
+    if (rows < 0 || cols < 0 || depth.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
+        throw std::invalid_argument("depth: " + std::to_string(depth.size()) + " values do not fill " +
+                                    std::to_string(rows) + " x " + std::to_string(cols));
+    }
+    return DepthView{depth.data(), rows, cols, static_cast<std::ptrdiff_t>(sizeof(T)) * cols,
+                     static_cast<std::ptrdiff_t>(sizeof(T)), type};
+}
+
+// Each check names the field as the user spells it: "config.edge_threshold".
+void require(bool ok, const char* field, const char* what, double got) {
+    if (!ok) {
+        throw std::invalid_argument(std::string("config: ") + field + " must be " + what + ", got " + number(got));
+    }
+}
+
+bool positive(double x) { return std::isfinite(x) && x > 0.0; }
+bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
+bool unit(double x) { return std::isfinite(x) && x >= 0.0 && x <= 1.0; }
+
+}  // namespace
+
+DepthView view_of(const std::vector<float>& depth, int rows, int cols) {
+    return contiguous_view(depth, rows, cols, DepthType::float32);
+}
+
+DepthView view_of(const std::vector<double>& depth, int rows, int cols) {
+    return contiguous_view(depth, rows, cols, DepthType::float64);
+}
+
+RgbView view_of(const std::vector<std::uint8_t>& rgb, int rows, int cols) {
+    if (rows < 0 || cols < 0 || rgb.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * 3) {
+        throw std::invalid_argument("rgb: " + std::to_string(rgb.size()) + " bytes do not fill " +
+                                    std::to_string(rows) + " x " + std::to_string(cols) + " x 3");
+    }
+    return RgbView{rgb.data(), rows, cols, static_cast<std::ptrdiff_t>(3) * cols, 3, 1};
+}
+
+void validate(const Camera& camera) {
+    const std::pair<const char*, double> focal[] = {{"fx", camera.fx}, {"fy", camera.fy}};
+    for (const auto& [name, value] : focal) {
+        if (!positive(value)) {
+            throw std::invalid_argument(std::string("camera: ") + name + " must be positive and finite, got " +
+                                        number(value));
+        }
+    }
+    const std::pair<const char*, double> centre[] = {{"cx", camera.cx}, {"cy", camera.cy}};
+    for (const auto& [name, value] : centre) {
+        if (!std::isfinite(value)) {
+            throw std::invalid_argument(std::string("camera: ") + name + " must be finite, got " + number(value));
+        }
+    }
+}
+
+void validate(const Config& c) {
+    require(positive(c.edge_threshold), "edge_threshold", "positive and finite (metres per pixel)", c.edge_threshold);
+    require(positive(c.antipodal_tolerance) && c.antipodal_tolerance <= M_PI / 2, "antipodal_tolerance",
+            "in (0, pi/2] radians", c.antipodal_tolerance);
+    require(positive(c.friction_coef), "friction_coef", "positive and finite", c.friction_coef);
+    require(positive(c.max_opening_m), "max_opening_m", "positive and finite", c.max_opening_m);
+    require(non_negative(c.min_width_m) && c.min_width_m < c.max_opening_m, "min_width_m",
+            "non-negative and below max_opening_m", c.min_width_m);
+    require(positive(c.max_opening_px) && c.max_opening_px <= 1e5, "max_opening_px", "in (0, 1e5]",
+            c.max_opening_px);
+    require(non_negative(c.min_width_px) && c.min_width_px < c.max_opening_px, "min_width_px",
+            "non-negative and below max_opening_px", c.min_width_px);
+    require(non_negative(c.contact_length_m), "contact_length_m", "non-negative and finite", c.contact_length_m);
+    require(non_negative(c.contact_length_px) && c.contact_length_px <= 1e5, "contact_length_px", "in [0, 1e5]",
+            c.contact_length_px);
+    require(positive(c.flatness_tolerance_m), "flatness_tolerance_m", "positive and finite", c.flatness_tolerance_m);
+    if (c.object_test != ObjectTest::automatic && c.object_test != ObjectTest::color &&
+        c.object_test != ObjectTest::foreground) {
+        throw std::invalid_argument("config: object_test is not one of automatic, color, foreground");
+    }
+    for (const HueRange& h : c.object_hues) {
+        require(non_negative(h.lo_deg) && h.lo_deg <= 360.0, "object_hues lo_deg", "in [0, 360]", h.lo_deg);
+        require(non_negative(h.hi_deg) && h.hi_deg <= 360.0, "object_hues hi_deg", "in [0, 360]", h.hi_deg);
+    }
+    require(unit(c.min_saturation), "min_saturation", "in [0, 1]", c.min_saturation);
+    require(unit(c.min_value), "min_value", "in [0, 1]", c.min_value);
+    require(positive(c.foreground_min_height_m), "foreground_min_height_m", "positive and finite",
+            c.foreground_min_height_m);
+    require(positive(c.similarity_radius_m), "similarity_radius_m", "positive and finite", c.similarity_radius_m);
+    require(positive(c.similarity_radius_px) && c.similarity_radius_px <= 1e5, "similarity_radius_px",
+            "in (0, 1e5]", c.similarity_radius_px);
+    require(positive(c.similarity_angle_tolerance) && c.similarity_angle_tolerance <= M_PI / 2,
+            "similarity_angle_tolerance", "in (0, pi/2] radians", c.similarity_angle_tolerance);
+    require(non_negative(c.similarity_width_tolerance_m), "similarity_width_tolerance_m", "non-negative and finite",
+            c.similarity_width_tolerance_m);
+    require(non_negative(c.similarity_width_tolerance_px), "similarity_width_tolerance_px",
+            "non-negative and finite", c.similarity_width_tolerance_px);
+    require(non_negative(c.range_weight), "range_weight", "non-negative and finite", c.range_weight);
+    require(c.grasps_per_object >= 0, "grasps_per_object", "non-negative", c.grasps_per_object);
+    require(c.min_object_area_px >= 1, "min_object_area_px", "at least 1", c.min_object_area_px);
+}
+
+}  // namespace graspfind

@@ -1,0 +1,15 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(graspfind_tests
+  test_gradient.cpp
+  test_search.cpp
+  test_spatial_hash.cpp
+  test_score.cpp
+  test_select.cpp
+  test_pipeline.cpp
+)
+target_link_libraries(graspfind_tests PRIVATE graspfind::core GTest::gtest GTest::gtest_main)
+target_include_directories(graspfind_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+graspfind_warnings(graspfind_tests)
+gtest_discover_tests(graspfind_tests DISCOVERY_TIMEOUT 60)

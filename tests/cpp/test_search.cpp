@@ -1,0 +1,176 @@
+#include "graspfind/search.hpp"
+
+#include "scenes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+using namespace graspfind;
+using graspfind::test::Box;
+using graspfind::test::Scene;
+
+namespace {
+
+double angle_mod_pi_distance(double a, double b) {
+    const double d = std::fmod(std::abs(a - b), M_PI);
+    return std::min(d, M_PI - d);
+}
+
+// How many candidates close along the box's axis at angle `axis` (grasp-angle convention).
+int count_near_axis(const std::vector<Candidate>& cands, double axis, double tol = 0.15) {
+    int n = 0;
+    for (const Candidate& c : cands) n += angle_mod_pi_distance(c.angle, axis) <= tol ? 1 : 0;
+    return n;
+}
+
+Scene one_box(double yaw = 0.0) {
+    Scene s;
+    s.boxes.push_back(Box{80.0, 60.0, 40.0, 40.0, yaw});
+    s.render();
+    return s;
+}
+
+}  // namespace
+
+TEST(GraspAngle, FollowsTheReportsFormula) {
+    // Closing horizontally on screen: pi/2. Vertically: 0. Diagonal up-right (du > 0, dv < 0): pi/4.
+    EXPECT_NEAR(grasp_angle(1.0, 0.0), M_PI / 2, 1e-12);
+    EXPECT_NEAR(grasp_angle(-1.0, 0.0), M_PI / 2, 1e-12);
+    EXPECT_NEAR(grasp_angle(0.0, 1.0), 0.0, 1e-12);
+    EXPECT_NEAR(grasp_angle(0.0, -1.0), 0.0, 1e-12);
+    EXPECT_NEAR(grasp_angle(1.0, -1.0), M_PI / 4, 1e-12);
+    for (double t = -3.2; t < 3.2; t += 0.1) {
+        const double a = grasp_angle(std::cos(t), std::sin(t));
+        EXPECT_GE(a, 0.0);
+        EXPECT_LT(a, M_PI);
+        // The jaws close along (sin(angle), -cos(angle)), up to sign.
+        EXPECT_NEAR(std::abs(std::sin(a) * std::sin(t) + std::cos(a) * std::cos(t)), 0.0, 1e-9);
+    }
+}
+
+TEST(FindCandidates, FindsBothAntipodalAxesOfABox) {
+    const Scene s = one_box();
+    const auto cands = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{});
+    ASSERT_FALSE(cands.empty());
+    EXPECT_GT(count_near_axis(cands, 0.0), 20);
+    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+    for (const Candidate& c : cands) {
+        EXPECT_TRUE(Scene::inside(s.boxes[0], c.center.x(), c.center.y()));
+        EXPECT_TRUE(Scene::inside(s.boxes[0], c.p1.x(), c.p1.y())) << "contacts lie on the object";
+        EXPECT_TRUE(Scene::inside(s.boxes[0], c.p2.x(), c.p2.y()));
+        EXPECT_EQ(c.object_id, 1);
+    }
+}
+
+TEST(FindCandidates, WidthIsTheContactDistanceAndCentreTheMidpoint) {
+    const Scene s = one_box();
+    for (const Candidate& c : find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{})) {
+        const Eigen::Vector2d d = (c.p2 - c.p1).cast<double>();
+        EXPECT_DOUBLE_EQ(c.width_px, d.norm());
+        EXPECT_DOUBLE_EQ(c.center.x(), (c.p1.x() + c.p2.x()) / 2.0);
+        EXPECT_DOUBLE_EQ(c.center.y(), (c.p1.y() + c.p2.y()) / 2.0);
+        EXPECT_DOUBLE_EQ(c.angle, grasp_angle(d.x(), d.y()));
+        if (angle_mod_pi_distance(c.angle, 0.0) < 0.05) {
+            EXPECT_NEAR(c.width_px, 40.0, 1.5);
+        }
+    }
+}
+
+TEST(FindCandidates, FindsTheAxesOfARotatedBox) {
+    for (double yaw : {0.3, 0.6, M_PI / 4}) {
+        const Scene s = one_box(yaw);
+        const auto cands = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{});
+        // The box's axes are at yaw and yaw + pi/2 in the image (v down); the report's angle of a
+        // closing direction (cos yaw, sin yaw) is grasp_angle of it.
+        EXPECT_GT(count_near_axis(cands, grasp_angle(std::cos(yaw), std::sin(yaw))), 10) << yaw;
+        EXPECT_GT(count_near_axis(cands, grasp_angle(-std::sin(yaw), std::cos(yaw))), 10) << yaw;
+    }
+}
+
+TEST(FindCandidates, NoPairAcrossTheTableBetweenTwoBoxes) {
+    Scene s;
+    s.cols = 200;
+    s.boxes = {Box{50.0, 60.0, 30.0, 30.0}, Box{140.0, 60.0, 30.0, 30.0}};
+    s.render();
+    Config config;
+    config.object_test = ObjectTest::foreground;  // no colour help: the physics must reject it
+    const auto cands = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, config);
+    ASSERT_FALSE(cands.empty());
+    for (const Candidate& c : cands) {
+        const bool on_a = Scene::inside(s.boxes[0], c.center.x(), c.center.y());
+        const bool on_b = Scene::inside(s.boxes[1], c.center.x(), c.center.y());
+        EXPECT_TRUE(on_a || on_b) << "centre " << c.center.transpose();
+        EXPECT_LE(c.width_px, 31.0) << "only across a box's sides, never across the gap or a diagonal";
+    }
+}
+
+TEST(FindCandidates, ColourTestRejectsAGreyBox) {
+    Scene s;
+    s.boxes.push_back(Box{80.0, 60.0, 40.0, 40.0, 0.0, 0.05, 128, 128, 128});
+    s.render();
+    EXPECT_TRUE(find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{}).empty());
+    Config config;
+    config.object_test = ObjectTest::foreground;
+    EXPECT_FALSE(find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, config).empty());
+}
+
+TEST(FindCandidates, WithoutRgbTheForegroundTestFindsTheBox) {
+    const Scene s = one_box();
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{});
+    EXPECT_GT(count_near_axis(cands, 0.0), 20);
+    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+}
+
+TEST(FindCandidates, WorksOnATiltedTable) {
+    Scene s;
+    s.tilt_du = 0.0006;
+    s.tilt_dv = 0.0004;
+    s.boxes.push_back(Box{80.0, 60.0, 40.0, 40.0});
+    s.render();
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{});
+    EXPECT_GT(count_near_axis(cands, 0.0), 20);
+    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+}
+
+TEST(FindCandidates, BoxWiderThanTheGripperGivesNoGrasp) {
+    Scene s;
+    s.cols = 240;
+    s.boxes.push_back(Box{120.0, 60.0, 100.0, 100.0});
+    s.render();
+    EXPECT_TRUE(find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{}).empty());
+    // With a camera the opening comes from the depth: 0.10 m at 0.55 m with fx = 1000 is 182 px.
+    EXPECT_FALSE(find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s, 1000.0), Config{}).empty());
+}
+
+TEST(FindCandidates, SpanCrossingAHoleIsRejected) {
+    Scene s = one_box();
+    for (int v = 0; v < s.rows; ++v) s.at(80, v) = std::numeric_limits<float>::quiet_NaN();  // a slit through the box
+    for (const Candidate& c : find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{})) {
+        EXPECT_FALSE(std::min(c.p1.x(), c.p2.x()) < 80 && std::max(c.p1.x(), c.p2.x()) > 80)
+            << c.p1.transpose() << " -> " << c.p2.transpose();
+    }
+}
+
+TEST(FindCandidates, AllInvalidDepthGivesNoCandidates) {
+    for (float bad : {0.0f, std::numeric_limits<float>::quiet_NaN()}) {
+        std::vector<float> d(50 * 40, bad);
+        EXPECT_TRUE(find_candidates(view_of(d, 40, 50), RgbView{}, std::nullopt, Config{}).empty());
+    }
+}
+
+TEST(FindCandidates, ANarrowFrictionConeKeepsOnlyPairsAlongTheBoxAxes) {
+    // At the corners the central-difference normals tilt by up to 45 degrees: a near-zero cone
+    // keeps only the pairs whose contact normals lie on the closing line.
+    Scene s = one_box();
+    Config strict;
+    strict.friction_coef = 0.01;
+    strict.antipodal_tolerance = 0.01;
+    const auto loose = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{});
+    const auto tight = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, strict);
+    EXPECT_LE(tight.size(), loose.size());
+    for (const Candidate& c : tight) {
+        EXPECT_TRUE(angle_mod_pi_distance(c.angle, 0.0) < 0.02 || angle_mod_pi_distance(c.angle, M_PI / 2) < 0.02);
+    }
+}
