@@ -2,10 +2,21 @@
 
 import numpy as np
 import pytest
-
-from graspfind.sim import (CONFIGURATIONS, JOINT_NAMES, TABLE_TOP_Z_M, Intrinsics, Scene,
-                           backproject, camera_pose_world, flange_pose_world, grasp_pose_to_world,
-                           pixel_angle, project, true_grasps, world_to_camera)
+from graspfind.sim import (
+    CONFIGURATIONS,
+    JOINT_NAMES,
+    TABLE_TOP_Z_M,
+    Intrinsics,
+    Scene,
+    backproject,
+    camera_pose_world,
+    flange_pose_world,
+    grasp_pose_to_world,
+    pixel_angle,
+    project,
+    true_grasps,
+    world_to_camera,
+)
 from graspfind.sim.placement import footprint, polygon_distance
 
 STATED_VIEWS = {  # name: (camera height above the table top in m or None, tilt deg, distance m)
@@ -42,8 +53,10 @@ def test_urdf_flange_and_camera_match_the_dh_forward_kinematics(scene):
     joint_vectors = [*CONFIGURATIONS.values(), np.zeros(6), *rng.uniform(-np.pi, np.pi, (6, 6))]
     for q in joint_vectors:
         scene.set_joint_positions(q)
-        for link, dh_pose in (("flange", flange_pose_world(q)), ("camera_link",
-                                                                  camera_pose_world(q))):
+        for link, dh_pose in (
+            ("flange", flange_pose_world(q)),
+            ("camera_link", camera_pose_world(q)),
+        ):
             pose = scene.link_pose_world(link)
             assert np.linalg.norm(pose[:3, 3] - dh_pose[:3, 3]) < 1e-3, (link, q)
             assert np.abs(pose[:3, :3] - dh_pose[:3, :3]).max() < 1e-4, (link, q)
@@ -104,7 +117,7 @@ def test_intrinsics_match_the_renderer_to_a_small_fraction_of_a_pixel(scene):
 
 def test_camera_sees_no_robot_and_the_table_fills_every_named_view(scene):
     for name in CONFIGURATIONS:
-        seg = scene.render(name, width=320, height=240).segmentation
+        seg = scene.render(name).segmentation
         assert not np.any(seg == scene.robot_id), name
         assert not np.any(seg < 0), name  # no background: the table fills the view
 
@@ -117,7 +130,7 @@ def test_top_face_centres_project_onto_their_blocks_and_backproject_within_5mm(s
             for obj in f.objects:
                 top = obj.top_center_world()
                 u, v = project(f.intrinsics, f.camera_pose_world, top)
-                col, row = int(round(float(u))), int(round(float(v)))
+                col, row = round(float(u)), round(float(v))
                 assert f.segmentation[row, col] == obj.body_id, (seed, name, obj.name)
                 p_cam = backproject(f.intrinsics, col, row, f.depth[row, col])
                 p_world = f.camera_pose_world @ np.append(p_cam, 1.0)
@@ -175,7 +188,7 @@ def test_non_cubes_colours_and_counts_are_options():
         assert [o.color_name for o in f.objects] == ["yellow", "blue"]
         for obj in f.objects:
             u, v = project(f.intrinsics, f.camera_pose_world, obj.top_center_world())
-            assert f.segmentation[int(round(float(v))), int(round(float(u)))] == obj.body_id
+            assert f.segmentation[round(float(v)), round(float(u))] == obj.body_id
 
 
 def test_true_grasps_follow_the_angle_convention_and_the_projected_width(qhigh_frame):
@@ -192,7 +205,7 @@ def test_true_grasps_follow_the_angle_convention_and_the_projected_width(qhigh_f
             assert g.width_px == pytest.approx(0.05 * f.intrinsics.fx / depth_m, rel=0.01)
             for t in (0.1, 0.9):  # points between the contacts lie on the block
                 u, v = np.add(g.p1, t * np.subtract(g.p2, g.p1))
-                assert f.segmentation[int(round(v)), int(round(u))] == obj.body_id
+                assert f.segmentation[round(v), round(u)] == obj.body_id
 
 
 def test_pixel_angle_is_zero_for_vertical_closing_and_half_pi_for_horizontal():
@@ -209,8 +222,7 @@ def test_project_and_backproject_are_inverses_and_poses_compose(qhigh_frame):
     assert np.allclose(u, u_k) and np.allclose(v, v_k)
     z = world_to_camera(f.camera_pose_world, points)[:, 2]
     p_cam = backproject(f.intrinsics, u, v, z)
-    assert np.allclose((p_cam @ f.camera_pose_world[:3, :3].T) + f.camera_pose_world[:3, 3],
-                       points)
+    assert np.allclose((p_cam @ f.camera_pose_world[:3, :3].T) + f.camera_pose_world[:3, 3], points)
     pose_cam = np.eye(4)
     pose_cam[:3, 3] = p_cam[0]
     assert np.allclose(grasp_pose_to_world(f.camera_pose_world, pose_cam)[:3, 3], points[0])

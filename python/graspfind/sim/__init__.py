@@ -1,12 +1,21 @@
 """graspfind.sim: a pybullet UR5 with a wrist camera over a table with coloured blocks.
 
-    with Scene(seed=0) as scene:
-        frame = scene.render("qhigh")   # rgb, depth (true z, metres), segmentation, camera
-        truth = true_grasps(frame.objects, frame.intrinsics, frame.camera_pose_world)
+with Scene(seed=0) as scene:
+    frame = scene.render("qhigh")   # rgb, depth (true z, metres), segmentation, camera
+    truth = true_grasps(frame.objects, frame.intrinsics, frame.camera_pose_world)
 """
 
-from .camera import (Intrinsics, ObjectGrasps, TrueGrasp, backproject, grasp_pose_to_world,
-                     pixel_angle, project, true_grasps, world_to_camera)
+from .camera import (
+    Intrinsics,
+    ObjectGrasps,
+    TrueGrasp,
+    backproject,
+    grasp_pose_to_world,
+    pixel_angle,
+    project,
+    true_grasps,
+    world_to_camera,
+)
 from .configurations import CONFIGURATIONS, VIEWS, camera_target_pose
 from .frame import Frame, SceneObject
 from .scene import COLORS, TABLE_TOP_Z_M, Scene
@@ -14,8 +23,27 @@ from .ur5_model import JOINT_NAMES, camera_pose_world, dh_forward_kinematics, fl
 from .ur5_urdf import ur5_urdf, write_ur5_urdf
 
 __all__ = [
-    "CONFIGURATIONS", "COLORS", "Frame", "Intrinsics", "JOINT_NAMES", "ObjectGrasps", "Scene",
-    "SceneObject", "TABLE_TOP_Z_M", "TrueGrasp", "VIEWS", "backproject", "camera_pose_world",
-    "camera_target_pose", "dh_forward_kinematics", "flange_pose_world", "grasp_pose_to_world",
-    "pixel_angle", "project", "true_grasps", "ur5_urdf", "world_to_camera", "write_ur5_urdf",
+    "COLORS",
+    "CONFIGURATIONS",
+    "JOINT_NAMES",
+    "TABLE_TOP_Z_M",
+    "VIEWS",
+    "Frame",
+    "Intrinsics",
+    "ObjectGrasps",
+    "Scene",
+    "SceneObject",
+    "TrueGrasp",
+    "backproject",
+    "camera_pose_world",
+    "camera_target_pose",
+    "dh_forward_kinematics",
+    "flange_pose_world",
+    "grasp_pose_to_world",
+    "pixel_angle",
+    "project",
+    "true_grasps",
+    "ur5_urdf",
+    "world_to_camera",
+    "write_ur5_urdf",
 ]

@@ -23,8 +23,9 @@ class Intrinsics:
     def from_vertical_fov(cls, width, height, fov_deg):
         """pybullet's symmetric frustum: the fov is vertical and square pixels (fx = fy)."""
         fy = height / (2.0 * np.tan(np.radians(fov_deg) / 2.0))
-        return cls(fx=fy, fy=fy, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width,
-                   height=height)
+        return cls(
+            fx=fy, fy=fy, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height
+        )
 
     def matrix(self):
         """K, the 3x3 camera matrix."""
@@ -122,9 +123,23 @@ def true_grasps(objects, intrinsics, T_world_cam):
             edges = np.array([center_world - axis * width_m / 2, center_world + axis * width_m / 2])
             eu, ev = project(intrinsics, T_world_cam, edges)
             p1, p2 = (float(eu[0]), float(ev[0])), (float(eu[1]), float(ev[1]))
-            grasps.append(TrueGrasp(u=float(u), v=float(v), angle=pixel_angle(p1, p2),
-                                    width_px=float(np.hypot(p2[0] - p1[0], p2[1] - p1[1])),
-                                    width_m=float(width_m), p1=p1, p2=p2))
-        result.append(ObjectGrasps(body_id=obj.body_id, name=obj.name,
-                                   center=(float(u), float(v)), grasps=tuple(grasps)))
+            grasps.append(
+                TrueGrasp(
+                    u=float(u),
+                    v=float(v),
+                    angle=pixel_angle(p1, p2),
+                    width_px=float(np.hypot(p2[0] - p1[0], p2[1] - p1[1])),
+                    width_m=float(width_m),
+                    p1=p1,
+                    p2=p2,
+                )
+            )
+        result.append(
+            ObjectGrasps(
+                body_id=obj.body_id,
+                name=obj.name,
+                center=(float(u), float(v)),
+                grasps=tuple(grasps),
+            )
+        )
     return result

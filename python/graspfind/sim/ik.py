@@ -12,8 +12,9 @@ from .ur5_model import camera_pose_world
 def rotation_error(R_target, R):
     """Axis-angle vector (world frame) of the rotation taking R to R_target."""
     R_err = R_target @ R.T
-    axis = np.array([R_err[2, 1] - R_err[1, 2], R_err[0, 2] - R_err[2, 0],
-                     R_err[1, 0] - R_err[0, 1]])  # 2 sin(angle) * unit axis
+    axis = np.array(
+        [R_err[2, 1] - R_err[1, 2], R_err[0, 2] - R_err[2, 0], R_err[1, 0] - R_err[0, 1]]
+    )  # 2 sin(angle) * unit axis
     sin_twice = np.linalg.norm(axis)
     # atan2 stays exact for tiny angles, where arccos of the trace loses every digit.
     angle = np.arctan2(sin_twice / 2, (np.trace(R_err) - 1) / 2)
@@ -26,8 +27,9 @@ def pose_error(T_target, T):
     return np.concatenate([T_target[:3, 3] - T[:3, 3], rotation_error(T_target[:3, :3], T[:3, :3])])
 
 
-def solve_camera_ik(T_world_camera_target, q_seed_rad, tolerance=1e-10, max_iterations=200,
-                    max_step_rad=0.2):
+def solve_camera_ik(
+    T_world_camera_target, q_seed_rad, tolerance=1e-10, max_iterations=200, max_step_rad=0.2
+):
     """Joint angles (6,) putting the camera at the target pose; raises if it does not converge."""
     q = np.array(q_seed_rad, dtype=float)
     step_rad = 1e-7  # forward differences; the error is smooth

@@ -36,8 +36,11 @@ def polygon_distance(P, Q):
     if not _separated(P, Q):
         return 0.0
     pairs = [(p, Q) for p in P] + [(q, P) for q in Q]
-    return min(_point_segment_distance(p, poly[i], poly[(i + 1) % len(poly)])
-               for p, poly in pairs for i in range(len(poly)))
+    return min(
+        _point_segment_distance(p, poly[i], poly[(i + 1) % len(poly)])
+        for p, poly in pairs
+        for i in range(len(poly))
+    )
 
 
 def sample_placements(rng, sizes_xy, area_half_extents_m, min_gap_m, max_attempts=1000):
@@ -59,5 +62,7 @@ def sample_placements(rng, sizes_xy, area_half_extents_m, min_gap_m, max_attempt
             polygons.append(poly)
         else:
             return placed
-    raise ValueError(f"sizes: could not place {len(sizes_xy)} boxes {min_gap_m} m apart inside "
-                     f"+-{hx} x +-{hy} m in {max_attempts} attempts")
+    raise ValueError(
+        f"sizes: could not place {len(sizes_xy)} boxes {min_gap_m} m apart inside "
+        f"+-{hx} x +-{hy} m in {max_attempts} attempts"
+    )

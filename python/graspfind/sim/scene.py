@@ -16,6 +16,7 @@ from .camera import Intrinsics
 from .configurations import CONFIGURATIONS
 from .frame import Frame, SceneObject
 from .placement import sample_placements
+from .render import render_pinhole
 from .ur5_urdf import write_ur5_urdf
 
 COLORS = {"orange": (1.0, 0.5, 0.0), "red": (0.9, 0.05, 0.05), "yellow": (1.0, 0.9, 0.0)}
@@ -41,39 +42,33 @@ def _cube_or_box(size):
 def _color(color):
     if isinstance(color, str):
         if color not in COLORS:
-            raise ValueError(f"colors: unknown colour {color!r}; give one of {sorted(COLORS)} "
-                             "or a (name, (r, g, b)) pair")
+            raise ValueError(
+                f"colors: unknown colour {color!r}; give one of {sorted(COLORS)} "
+                "or a (name, (r, g, b)) pair"
+            )
         return color, COLORS[color]
     name, rgb = color
     return str(name), tuple(float(c) for c in rgb)
 
 
-def tiny_renderer_projection(intrinsics, near_m, far_m):
-    """The OpenGL projection (pybullet's column-major list) that renders exactly `intrinsics`.
-
-    Measured, not documented: with a symmetric frustum the TinyRenderer's pixel (u, v) sees the
-    ray of OpenCV pixel (u - W/2 + cx, v - H/2 + 1 + cy) for cx = (W-1)/2, cy = (H-1)/2, i.e.
-    cx = W/2 and cy = H/2 - 1. Shifting the frustum (the third column) puts every ray where
-    the intrinsics say, so cx = (W-1)/2, cy = (H-1)/2 hold to a small fraction of a pixel.
-    """
-    w, h = intrinsics.width, intrinsics.height
-    shift_x = (w - 2 * intrinsics.cx) / w
-    shift_y = 2 * (intrinsics.cy - h / 2 + 1) / h
-    P = np.array([
-        [2 * intrinsics.fx / w, 0, shift_x, 0],
-        [0, 2 * intrinsics.fy / h, shift_y, 0],
-        [0, 0, (far_m + near_m) / (near_m - far_m), 2 * far_m * near_m / (near_m - far_m)],
-        [0, 0, -1, 0],
-    ])
-    return P.T.flatten().tolist()
-
-
 class Scene:
     """The world. Use as a context manager, or call close() to disconnect."""
 
-    def __init__(self, seed=0, n_blocks=3, sizes=0.05, colors=("orange", "red", "yellow"),
-                 width=640, height=480, fov_deg=60.0, near_m=0.01, far_m=5.0,
-                 area_half_extents_m=BLOCK_AREA_HALF_EXTENTS_M, min_gap_m=0.02, shadows=False):
+    def __init__(
+        self,
+        seed=0,
+        n_blocks=3,
+        sizes=0.05,
+        colors=("orange", "red", "yellow"),
+        width=640,
+        height=480,
+        fov_deg=60.0,
+        near_m=0.01,
+        far_m=5.0,
+        area_half_extents_m=BLOCK_AREA_HALF_EXTENTS_M,
+        min_gap_m=0.02,
+        shadows=False,
+    ):
         # One size for every block (an edge, or (sx, sy, sz) numbers), or one size per block.
         if np.isscalar(sizes) or all(np.isscalar(s) for s in sizes) and len(sizes) == 3:
             sizes = [sizes] * n_blocks
@@ -96,10 +91,13 @@ class Scene:
         c = self.client
         with tempfile.TemporaryDirectory() as tmp:
             T_base = ur5_model.base_pose_world()
-            self.robot_id = p.loadURDF(write_ur5_urdf(os.path.join(tmp, "ur5.urdf")),
-                                       basePosition=T_base[:3, 3].tolist(),
-                                       baseOrientation=[1, 0, 0, 0],  # pi about x: upside down
-                                       useFixedBase=True, physicsClientId=c)
+            self.robot_id = p.loadURDF(
+                write_ur5_urdf(os.path.join(tmp, "ur5.urdf")),
+                basePosition=T_base[:3, 3].tolist(),
+                baseOrientation=[1, 0, 0, 0],  # pi about x: upside down
+                useFixedBase=True,
+                physicsClientId=c,
+            )
         self.joint_index = {}
         self.link_index = {}
         for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
@@ -107,21 +105,32 @@ class Scene:
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
         for finger in ("left_finger_joint", "right_finger_joint"):
-            p.resetJointState(self.robot_id, self.joint_index[finger],
-                              ur5_model.MAX_OPENING_M / 2, physicsClientId=c)
+            p.resetJointState(
+                self.robot_id,
+                self.joint_index[finger],
+                ur5_model.MAX_OPENING_M / 2,
+                physicsClientId=c,
+            )
         half = [s / 2 for s in TABLE_SIZE_M]
         self.table_id = p.createMultiBody(
             baseMass=0,
-            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half,
-                                                           physicsClientId=c),
-            baseVisualShapeIndex=p.createVisualShape(p.GEOM_BOX, halfExtents=half,
-                                                     rgbaColor=[*TABLE_GREY, 1], physicsClientId=c),
-            basePosition=[0, 0, TABLE_TOP_Z_M - half[2]], physicsClientId=c)
+            baseCollisionShapeIndex=p.createCollisionShape(
+                p.GEOM_BOX, halfExtents=half, physicsClientId=c
+            ),
+            baseVisualShapeIndex=p.createVisualShape(
+                p.GEOM_BOX, halfExtents=half, rgbaColor=[*TABLE_GREY, 1], physicsClientId=c
+            ),
+            basePosition=[0, 0, TABLE_TOP_Z_M - half[2]],
+            physicsClientId=c,
+        )
         rng = np.random.default_rng(seed)
-        placements = sample_placements(rng, [s[:2] for s in self.sizes_m], area_half_extents_m,
-                                       min_gap_m)
-        self.objects = [self._add_block(i, size, color, xy_yaw) for i, (size, color, xy_yaw)
-                        in enumerate(zip(self.sizes_m, self.colors, placements))]
+        placements = sample_placements(
+            rng, [s[:2] for s in self.sizes_m], area_half_extents_m, min_gap_m
+        )
+        self.objects = [
+            self._add_block(i, size, color, xy_yaw)
+            for i, (size, color, xy_yaw) in enumerate(zip(self.sizes_m, self.colors, placements))
+        ]
         self.set_joint_positions(CONFIGURATIONS["qhigh"])
 
     def _add_block(self, index, size_m, color, xy_yaw):
@@ -131,18 +140,28 @@ class Scene:
         position = (float(x), float(y), TABLE_TOP_Z_M + size_m[2] / 2)
         body_id = p.createMultiBody(
             baseMass=BLOCK_MASS_KG,
-            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half,
-                                                           physicsClientId=c),
-            baseVisualShapeIndex=p.createVisualShape(p.GEOM_BOX, halfExtents=half,
-                                                     rgbaColor=[*rgb, 1], physicsClientId=c),
-            basePosition=position, baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
-            physicsClientId=c)
+            baseCollisionShapeIndex=p.createCollisionShape(
+                p.GEOM_BOX, halfExtents=half, physicsClientId=c
+            ),
+            baseVisualShapeIndex=p.createVisualShape(
+                p.GEOM_BOX, halfExtents=half, rgbaColor=[*rgb, 1], physicsClientId=c
+            ),
+            basePosition=position,
+            baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
+            physicsClientId=c,
+        )
         pose = np.eye(4)
         pose[:3, :3] = [[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]]
         pose[:3, 3] = position
-        return SceneObject(body_id=body_id, name=f"block_{index}", color_name=color_name,
-                           size_m=size_m, position_m=position, yaw_rad=float(yaw),
-                           pose_world=pose)
+        return SceneObject(
+            body_id=body_id,
+            name=f"block_{index}",
+            color_name=color_name,
+            size_m=size_m,
+            position_m=position,
+            yaw_rad=float(yaw),
+            pose_world=pose,
+        )
 
     def set_joint_positions(self, q):
         """Moves the arm to a named configuration or any 6-vector of joint angles (rad)."""
@@ -150,14 +169,19 @@ class Scene:
         if q.shape != (6,) or not np.all(np.isfinite(q)):
             raise ValueError(f"q: expected a configuration name or 6 finite joint angles, got {q}")
         for name, angle in zip(ur5_model.JOINT_NAMES, q):
-            p.resetJointState(self.robot_id, self.joint_index[name], angle,
-                              physicsClientId=self.client)
+            p.resetJointState(
+                self.robot_id, self.joint_index[name], angle, physicsClientId=self.client
+            )
         self.q_rad = q
 
     def link_pose_world(self, link_name):
         """A link's URDF frame in the world (4x4), as pybullet computes it."""
-        state = p.getLinkState(self.robot_id, self.link_index[link_name],
-                               computeForwardKinematics=True, physicsClientId=self.client)
+        state = p.getLinkState(
+            self.robot_id,
+            self.link_index[link_name],
+            computeForwardKinematics=True,
+            physicsClientId=self.client,
+        )
         T = np.eye(4)
         T[:3, :3] = np.reshape(p.getMatrixFromQuaternion(state[5]), (3, 3))
         T[:3, 3] = state[4]
@@ -168,31 +192,29 @@ class Scene:
         return self.link_pose_world("camera_link")
 
     def intrinsics(self, width=None, height=None):
-        return Intrinsics.from_vertical_fov(width or self.width, height or self.height,
-                                            self.fov_deg)
+        return Intrinsics.from_vertical_fov(
+            width or self.width, height or self.height, self.fov_deg
+        )
 
     def render(self, q="qhigh", width=None, height=None):
         """Renders the wrist camera's view at q (a name or 6 joint angles) as a Frame."""
         self.set_joint_positions(q)
         w, h = int(width or self.width), int(height or self.height)
         T_world_cam = self.camera_pose_world()
-        # OpenGL's camera looks along -z with y up: flip OpenCV's y and z.
-        view = np.diag([1.0, -1.0, -1.0, 1.0]) @ np.linalg.inv(T_world_cam)
         intrinsics = self.intrinsics(w, h)
-        projection = tiny_renderer_projection(intrinsics, self.near_m, self.far_m)
-        _, _, rgba, buffer, seg = p.getCameraImage(
-            w, h, viewMatrix=view.T.flatten().tolist(), projectionMatrix=projection,
-            renderer=p.ER_TINY_RENDERER, shadow=int(self.shadows), lightDirection=[0.4, 0.2, 1.0],
-            physicsClientId=self.client)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
-        buffer = np.asarray(buffer, dtype=np.float64).reshape(h, w)
-        # OpenGL's depth buffer is non-linear in z; this inverts its perspective mapping.
-        depth = self.far_m * self.near_m / (self.far_m - (self.far_m - self.near_m) * buffer)
-        return Frame(rgb=rgb, depth=depth.astype(np.float32),
-                     segmentation=np.asarray(seg, dtype=np.int32).reshape(h, w),
-                     intrinsics=intrinsics, camera_pose_world=T_world_cam,
-                     objects=list(self.objects), joint_positions_rad=self.q_rad.copy(),
-                     table_top_z_m=TABLE_TOP_Z_M)
+        rgb, depth, segmentation = render_pinhole(
+            self.client, intrinsics, T_world_cam, self.near_m, self.far_m, self.shadows
+        )
+        return Frame(
+            rgb=rgb,
+            depth=depth,
+            segmentation=segmentation,
+            intrinsics=intrinsics,
+            camera_pose_world=T_world_cam,
+            objects=list(self.objects),
+            joint_positions_rad=self.q_rad.copy(),
+            table_top_z_m=TABLE_TOP_Z_M,
+        )
 
     def close(self):
         if self.client is not None and self.client >= 0:

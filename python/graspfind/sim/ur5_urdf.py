@@ -14,8 +14,14 @@ ARM_GREY = "0.7 0.7 0.72 1"
 JOINT_BLUE = "0.2 0.35 0.6 1"
 GRIPPER_BLACK = "0.15 0.15 0.15 1"
 
-LINK_NAMES = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link",
-              "wrist_2_link", "wrist_3_link")
+LINK_NAMES = (
+    "shoulder_link",
+    "upper_arm_link",
+    "forearm_link",
+    "wrist_1_link",
+    "wrist_2_link",
+    "wrist_3_link",
+)
 
 
 def _origin(xyz=(0, 0, 0), rpy=(0, 0, 0)):
@@ -25,22 +31,28 @@ def _origin(xyz=(0, 0, 0), rpy=(0, 0, 0)):
 
 
 def _cylinder(radius_m, length_m, xyz, rpy, rgba):
-    return (f"<visual>{_origin(xyz, rpy)}<geometry><cylinder radius=\"{radius_m}\" "
-            f"length=\"{length_m:.9g}\"/></geometry><material name=\"c{rgba}\"><color "
-            f"rgba=\"{rgba}\"/></material></visual>")
+    return (
+        f'<visual>{_origin(xyz, rpy)}<geometry><cylinder radius="{radius_m}" '
+        f'length="{length_m:.9g}"/></geometry><material name="c{rgba}"><color '
+        f'rgba="{rgba}"/></material></visual>'
+    )
 
 
 def _box(size_m, xyz, rgba):
     size = " ".join(f"{v:.9g}" for v in size_m)
-    return (f"<visual>{_origin(xyz)}<geometry><box size=\"{size}\"/></geometry>"
-            f"<material name=\"c{rgba}\"><color rgba=\"{rgba}\"/></material></visual>")
+    return (
+        f'<visual>{_origin(xyz)}<geometry><box size="{size}"/></geometry>'
+        f'<material name="c{rgba}"><color rgba="{rgba}"/></material></visual>'
+    )
 
 
 def _inertial(mass_kg, radius_m=0.05):
     # A solid sphere's inertia is plausible enough for links that are never dynamics-tested.
     i = 0.4 * mass_kg * radius_m**2
-    return (f"<inertial>{_origin()}<mass value=\"{mass_kg}\"/><inertia ixx=\"{i:.9g}\" "
-            f"ixy=\"0\" ixz=\"0\" iyy=\"{i:.9g}\" iyz=\"0\" izz=\"{i:.9g}\"/></inertial>")
+    return (
+        f'<inertial>{_origin()}<mass value="{mass_kg}"/><inertia ixx="{i:.9g}" '
+        f'ixy="0" ixz="0" iyy="{i:.9g}" iyz="0" izz="{i:.9g}"/></inertial>'
+    )
 
 
 def _link(name, mass_kg, visuals=()):
@@ -53,8 +65,10 @@ def _joint(name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=(0, 0, 
         lo, hi, effort, velocity = limits
         limit = f'<limit lower="{lo}" upper="{hi}" effort="{effort}" velocity="{velocity}"/>'
     axis_xml = f'<axis xyz="{" ".join(str(a) for a in axis)}"/>' if kind != "fixed" else ""
-    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-            f"{_origin(xyz, rpy)}{axis_xml}{limit}</joint>")
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f"{_origin(xyz, rpy)}{axis_xml}{limit}</joint>"
+    )
 
 
 def _arm_link_visuals(i, d_m, a_m):
@@ -64,53 +78,90 @@ def _arm_link_visuals(i, d_m, a_m):
     if d_m:
         visuals.append(_cylinder(radius * 0.8, abs(d_m), (0, 0, d_m / 2), (0, 0, 0), ARM_GREY))
     if a_m:
-        visuals.append(_cylinder(radius * 0.8, abs(a_m), (a_m / 2, 0, 0), (0, np.pi / 2, 0),
-                                 ARM_GREY))
+        visuals.append(
+            _cylinder(radius * 0.8, abs(a_m), (a_m / 2, 0, 0), (0, np.pi / 2, 0), ARM_GREY)
+        )
     return visuals
 
 
 def _gripper_and_camera():
-    px, py, pz = m.PALM_SIZE_M
+    pz = m.PALM_SIZE_M[2]
     half_open = m.MAX_OPENING_M / 2
     pad_thickness = 0.008
-    parts = [_link("gripper_base", 0.5, [_box(m.PALM_SIZE_M, (0, 0, pz / 2), GRIPPER_BLACK)]),
-             _joint("flange_gripper", "fixed", "flange", "gripper_base")]
+    parts = [
+        _link("gripper_base", 0.5, [_box(m.PALM_SIZE_M, (0, 0, pz / 2), GRIPPER_BLACK)]),
+        _joint("flange_gripper", "fixed", "flange", "gripper_base"),
+    ]
     for side, sign in (("left", 1.0), ("right", -1.0)):
         # The finger frame sits on its pad face; joint value = half the opening.
-        finger = _box((m.PAD_SIZE_M, pad_thickness, m.FINGER_LENGTH_M),
-                      (0, sign * pad_thickness / 2, m.FINGER_LENGTH_M / 2), GRIPPER_BLACK)
+        finger = _box(
+            (m.PAD_SIZE_M, pad_thickness, m.FINGER_LENGTH_M),
+            (0, sign * pad_thickness / 2, m.FINGER_LENGTH_M / 2),
+            GRIPPER_BLACK,
+        )
         parts.append(_link(f"{side}_finger", 0.05, [finger]))
-        parts.append(_joint(f"{side}_finger_joint", "prismatic", "gripper_base",
-                            f"{side}_finger", xyz=(0, 0, pz), axis=(0, sign, 0),
-                            limits=(0.0, half_open, 40, 0.1)))
+        parts.append(
+            _joint(
+                f"{side}_finger_joint",
+                "prismatic",
+                "gripper_base",
+                f"{side}_finger",
+                xyz=(0, 0, pz),
+                axis=(0, sign, 0),
+                limits=(0.0, half_open, 40, 0.1),
+            )
+        )
     # The camera body lies entirely behind its optical centre (z < 0 in camera axes).
     body = _box((0.025, 0.09, 0.02), (0, 0, -0.015), GRIPPER_BLACK)
     bracket_length = abs(m.CAMERA_OFFSET_IN_FLANGE_M[0]) - 0.0125
-    bracket = _box((bracket_length, 0.02, 0.01),
-                   (bracket_length / 2 + 0.0125, 0, -0.015), GRIPPER_BLACK)
+    bracket = _box(
+        (bracket_length, 0.02, 0.01), (bracket_length / 2 + 0.0125, 0, -0.015), GRIPPER_BLACK
+    )
     parts.append(_link("camera_link", 0.07, [body, bracket]))
-    parts.append(_joint("camera_joint", "fixed", "flange", "camera_link",
-                        xyz=m.CAMERA_OFFSET_IN_FLANGE_M))
+    parts.append(
+        _joint("camera_joint", "fixed", "flange", "camera_link", xyz=m.CAMERA_OFFSET_IN_FLANGE_M)
+    )
     return parts
 
 
 def ur5_urdf():
     """The URDF text: base_link, six revolute joints, flange, gripper, camera_link."""
-    parts = ['<?xml version="1.0"?>', '<robot name="graspfind_ur5">',
-             _link("base_link", m.BASE_MASS_KG,
-                   [_cylinder(0.075, 0.04, (0, 0, 0.02), (0, 0, 0), ARM_GREY)])]
+    parts = [
+        '<?xml version="1.0"?>',
+        '<robot name="graspfind_ur5">',
+        _link(
+            "base_link", m.BASE_MASS_KG, [_cylinder(0.075, 0.04, (0, 0, 0.02), (0, 0, 0), ARM_GREY)]
+        ),
+    ]
     parent = "base_link"
     prev_d, prev_a, prev_alpha = 0.0, 0.0, 0.0
-    for i, (name, link, (d, a, alpha)) in enumerate(zip(m.JOINT_NAMES, LINK_NAMES,
-                                                        m.DH_PARAMETERS)):
+    for i, (name, link, (d, a, alpha)) in enumerate(
+        zip(m.JOINT_NAMES, LINK_NAMES, m.DH_PARAMETERS)
+    ):
         parts.append(_link(link, m.LINK_MASSES_KG[i], _arm_link_visuals(i, d, a)))
-        parts.append(_joint(name, "revolute", parent, link, xyz=(prev_a, 0, prev_d),
-                            rpy=(prev_alpha, 0, 0),
-                            limits=(-2 * np.pi, 2 * np.pi, 150 if i < 3 else 28, 3.15)))
+        parts.append(
+            _joint(
+                name,
+                "revolute",
+                parent,
+                link,
+                xyz=(prev_a, 0, prev_d),
+                rpy=(prev_alpha, 0, 0),
+                limits=(-2 * np.pi, 2 * np.pi, 150 if i < 3 else 28, 3.15),
+            )
+        )
         parent, prev_d, prev_a, prev_alpha = link, d, a, alpha
     parts.append(_link("flange", 0.0))
-    parts.append(_joint("wrist_3_flange", "fixed", parent, "flange", xyz=(prev_a, 0, prev_d),
-                        rpy=(prev_alpha, 0, 0)))
+    parts.append(
+        _joint(
+            "wrist_3_flange",
+            "fixed",
+            parent,
+            "flange",
+            xyz=(prev_a, 0, prev_d),
+            rpy=(prev_alpha, 0, 0),
+        )
+    )
     parts += _gripper_and_camera()
     parts.append("</robot>")
     return "\n".join(parts) + "\n"
