@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspfind.sim import (
     CONFIGURATIONS,
     JOINT_NAMES,
@@ -198,7 +199,7 @@ def test_true_grasps_follow_the_angle_convention_and_the_projected_width(qhigh_f
         a, b = truth.grasps
         assert abs(np.cos(a.angle - b.angle)) < 0.02  # the two axes are perpendicular
         for g in truth.grasps:
-            assert 0 <= g.angle < np.pi
+            assert 0 <= g.angle < np.pi and g.fits_gripper
             closing = np.subtract(g.p2, g.p1) / g.width_px
             assert abs(abs(np.dot(closing, (np.sin(g.angle), -np.cos(g.angle)))) - 1) < 1e-9
             depth_m = f.camera_pose_world[2, 3] - obj.top_center_world()[2]
@@ -249,3 +250,13 @@ def test_intrinsics_convert_to_the_cpp_camera():
     camera = Intrinsics.from_vertical_fov(640, 480, 60.0).to_camera()
     assert isinstance(camera, gf.Camera)
     assert camera.fx == pytest.approx(480 / (2 * np.tan(np.radians(30))))
+
+
+def test_blocks_lie_inside_every_named_view_with_a_margin():
+    intrinsics = Intrinsics.from_vertical_fov(640, 480, 60.0)
+    for seed in range(40):
+        with Scene(seed=seed) as world:
+            corners = np.concatenate([o.top_corners_world() for o in world.objects])
+        for name, q in CONFIGURATIONS.items():
+            u, v = project(intrinsics, camera_pose_world(q), corners)
+            assert u.min() > 10 and u.max() < 629 and v.min() > 10 and v.max() < 469, (seed, name)

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .ur5_model import MAX_OPENING_M
+
 
 @dataclass(frozen=True)
 class Intrinsics:
@@ -23,9 +25,7 @@ class Intrinsics:
     def from_vertical_fov(cls, width, height, fov_deg):
         """pybullet's symmetric frustum: the fov is vertical and square pixels (fx = fy)."""
         fy = height / (2.0 * np.tan(np.radians(fov_deg) / 2.0))
-        return cls(
-            fx=fy, fy=fy, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height
-        )
+        return cls(fx=fy, fy=fy, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height)
 
     def matrix(self):
         """K, the 3x3 camera matrix."""
@@ -96,6 +96,7 @@ class TrueGrasp:
     angle: float  # rad, in [0, pi)
     width_px: float  # block size along the closing axis, projected
     width_m: float
+    fits_gripper: bool  # width_m <= the gripper's maximum opening
     p1: tuple  # (u, v) of the two top-face edge midpoints the jaws close on
     p2: tuple
 
@@ -108,7 +109,7 @@ class ObjectGrasps:
     grasps: tuple  # one TrueGrasp per top-face axis
 
 
-def true_grasps(objects, intrinsics, T_world_cam):
+def true_grasps(objects, intrinsics, T_world_cam, max_opening_m=MAX_OPENING_M):
     """For each object, its top-face centre in pixels and a true grasp along each top-face axis.
 
     width_px is the pixel distance between the projected midpoints of the two top-face edges the
@@ -130,6 +131,7 @@ def true_grasps(objects, intrinsics, T_world_cam):
                     angle=pixel_angle(p1, p2),
                     width_px=float(np.hypot(p2[0] - p1[0], p2[1] - p1[1])),
                     width_m=float(width_m),
+                    fits_gripper=bool(width_m <= max_opening_m),
                     p1=p1,
                     p2=p2,
                 )

@@ -43,10 +43,7 @@ def camera_target_pose(height_m, tilt_deg):
 
 def _solve_all():
     q_high = solve_camera_ik(camera_target_pose(*VIEWS["qhigh"]), _IK_SEED_RAD)
-    return {
-        name: solve_camera_ik(camera_target_pose(h, tilt), q_high)
-        for name, (h, tilt) in VIEWS.items()
-    }
+    return {name: solve_camera_ik(camera_target_pose(h, tilt), q_high) for name, (h, tilt) in VIEWS.items()}
 
 
 CONFIGURATIONS = _solve_all()

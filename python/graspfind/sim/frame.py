@@ -31,9 +31,7 @@ class SceneObject:
         """(4, 3) world corners of the top face, counter-clockwise seen from above."""
         c, (ax, ay) = self.top_center_world(), self.top_axes_world()
         hx, hy = self.size_m[0] / 2, self.size_m[1] / 2
-        return np.array(
-            [c + sx * hx * ax + sy * hy * ay for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
-        )
+        return np.array([c + sx * hx * ax + sy * hy * ay for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
 
 
 @dataclass(frozen=True)

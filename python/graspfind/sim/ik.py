@@ -27,9 +27,7 @@ def pose_error(T_target, T):
     return np.concatenate([T_target[:3, 3] - T[:3, 3], rotation_error(T_target[:3, :3], T[:3, :3])])
 
 
-def solve_camera_ik(
-    T_world_camera_target, q_seed_rad, tolerance=1e-10, max_iterations=200, max_step_rad=0.2
-):
+def solve_camera_ik(T_world_camera_target, q_seed_rad, tolerance=1e-10, max_iterations=200, max_step_rad=0.2):
     """Joint angles (6,) putting the camera at the target pose; raises if it does not converge."""
     q = np.array(q_seed_rad, dtype=float)
     step_rad = 1e-7  # forward differences; the error is smooth

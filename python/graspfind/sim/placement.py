@@ -37,9 +37,7 @@ def polygon_distance(P, Q):
         return 0.0
     pairs = [(p, Q) for p in P] + [(q, P) for q in Q]
     return min(
-        _point_segment_distance(p, poly[i], poly[(i + 1) % len(poly)])
-        for p, poly in pairs
-        for i in range(len(poly))
+        _point_segment_distance(p, poly[i], poly[(i + 1) % len(poly)]) for p, poly in pairs for i in range(len(poly))
     )
 
 

@@ -43,8 +43,7 @@ def _color(color):
     if isinstance(color, str):
         if color not in COLORS:
             raise ValueError(
-                f"colors: unknown colour {color!r}; give one of {sorted(COLORS)} "
-                "or a (name, (r, g, b)) pair"
+                f"colors: unknown colour {color!r}; give one of {sorted(COLORS)} or a (name, (r, g, b)) pair"
             )
         return color, COLORS[color]
     name, rgb = color
@@ -114,9 +113,7 @@ class Scene:
         half = [s / 2 for s in TABLE_SIZE_M]
         self.table_id = p.createMultiBody(
             baseMass=0,
-            baseCollisionShapeIndex=p.createCollisionShape(
-                p.GEOM_BOX, halfExtents=half, physicsClientId=c
-            ),
+            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
             baseVisualShapeIndex=p.createVisualShape(
                 p.GEOM_BOX, halfExtents=half, rgbaColor=[*TABLE_GREY, 1], physicsClientId=c
             ),
@@ -124,9 +121,7 @@ class Scene:
             physicsClientId=c,
         )
         rng = np.random.default_rng(seed)
-        placements = sample_placements(
-            rng, [s[:2] for s in self.sizes_m], area_half_extents_m, min_gap_m
-        )
+        placements = sample_placements(rng, [s[:2] for s in self.sizes_m], area_half_extents_m, min_gap_m)
         self.objects = [
             self._add_block(i, size, color, xy_yaw)
             for i, (size, color, xy_yaw) in enumerate(zip(self.sizes_m, self.colors, placements))
@@ -140,9 +135,7 @@ class Scene:
         position = (float(x), float(y), TABLE_TOP_Z_M + size_m[2] / 2)
         body_id = p.createMultiBody(
             baseMass=BLOCK_MASS_KG,
-            baseCollisionShapeIndex=p.createCollisionShape(
-                p.GEOM_BOX, halfExtents=half, physicsClientId=c
-            ),
+            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
             baseVisualShapeIndex=p.createVisualShape(
                 p.GEOM_BOX, halfExtents=half, rgbaColor=[*rgb, 1], physicsClientId=c
             ),
@@ -169,9 +162,7 @@ class Scene:
         if q.shape != (6,) or not np.all(np.isfinite(q)):
             raise ValueError(f"q: expected a configuration name or 6 finite joint angles, got {q}")
         for name, angle in zip(ur5_model.JOINT_NAMES, q):
-            p.resetJointState(
-                self.robot_id, self.joint_index[name], angle, physicsClientId=self.client
-            )
+            p.resetJointState(self.robot_id, self.joint_index[name], angle, physicsClientId=self.client)
         self.q_rad = q
 
     def link_pose_world(self, link_name):
@@ -192,9 +183,7 @@ class Scene:
         return self.link_pose_world("camera_link")
 
     def intrinsics(self, width=None, height=None):
-        return Intrinsics.from_vertical_fov(
-            width or self.width, height or self.height, self.fov_deg
-        )
+        return Intrinsics.from_vertical_fov(width or self.width, height or self.height, self.fov_deg)
 
     def render(self, q="qhigh", width=None, height=None):
         """Renders the wrist camera's view at q (a name or 6 joint angles) as a Frame."""

@@ -13,6 +13,7 @@ from . import ur5_model as m
 ARM_GREY = "0.7 0.7 0.72 1"
 JOINT_BLUE = "0.2 0.35 0.6 1"
 GRIPPER_BLACK = "0.15 0.15 0.15 1"
+PAD_GREY = "0.35 0.35 0.35 1"
 
 LINK_NAMES = (
     "shoulder_link",
@@ -78,28 +79,32 @@ def _arm_link_visuals(i, d_m, a_m):
     if d_m:
         visuals.append(_cylinder(radius * 0.8, abs(d_m), (0, 0, d_m / 2), (0, 0, 0), ARM_GREY))
     if a_m:
-        visuals.append(
-            _cylinder(radius * 0.8, abs(a_m), (a_m / 2, 0, 0), (0, np.pi / 2, 0), ARM_GREY)
-        )
+        visuals.append(_cylinder(radius * 0.8, abs(a_m), (a_m / 2, 0, 0), (0, np.pi / 2, 0), ARM_GREY))
     return visuals
 
 
 def _gripper_and_camera():
     pz = m.PALM_SIZE_M[2]
     half_open = m.MAX_OPENING_M / 2
-    pad_thickness = 0.008
+    pad_thickness, stem_thickness = 0.004, 0.008
     parts = [
         _link("gripper_base", 0.5, [_box(m.PALM_SIZE_M, (0, 0, pz / 2), GRIPPER_BLACK)]),
         _joint("flange_gripper", "fixed", "flange", "gripper_base"),
     ]
     for side, sign in (("left", 1.0), ("right", -1.0)):
-        # The finger frame sits on its pad face; joint value = half the opening.
-        finger = _box(
-            (m.PAD_SIZE_M, pad_thickness, m.FINGER_LENGTH_M),
-            (0, sign * pad_thickness / 2, m.FINGER_LENGTH_M / 2),
+        # The finger frame sits on its pad face (joint value = half the opening): a stem, and
+        # at its tip a PAD_SIZE_M square pad facing the other finger.
+        stem = _box(
+            (m.PAD_SIZE_M, stem_thickness, m.FINGER_LENGTH_M),
+            (0, sign * (pad_thickness + stem_thickness / 2), m.FINGER_LENGTH_M / 2),
             GRIPPER_BLACK,
         )
-        parts.append(_link(f"{side}_finger", 0.05, [finger]))
+        pad = _box(
+            (m.PAD_SIZE_M, pad_thickness, m.PAD_SIZE_M),
+            (0, sign * pad_thickness / 2, m.FINGER_LENGTH_M - m.PAD_SIZE_M / 2),
+            PAD_GREY,
+        )
+        parts.append(_link(f"{side}_finger", 0.05, [stem, pad]))
         parts.append(
             _joint(
                 f"{side}_finger_joint",
@@ -111,16 +116,15 @@ def _gripper_and_camera():
                 limits=(0.0, half_open, 40, 0.1),
             )
         )
-    # The camera body lies entirely behind its optical centre (z < 0 in camera axes).
+    # The camera body lies entirely behind its optical centre (z < 0 in camera axes), held by
+    # an L-shaped bracket from the palm's side, clear of the space between the jaws.
     body = _box((0.025, 0.09, 0.02), (0, 0, -0.015), GRIPPER_BLACK)
-    bracket_length = abs(m.CAMERA_OFFSET_IN_FLANGE_M[0]) - 0.0125
-    bracket = _box(
-        (bracket_length, 0.02, 0.01), (bracket_length / 2 + 0.0125, 0, -0.015), GRIPPER_BLACK
-    )
-    parts.append(_link("camera_link", 0.07, [body, bracket]))
-    parts.append(
-        _joint("camera_joint", "fixed", "flange", "camera_link", xyz=m.CAMERA_OFFSET_IN_FLANGE_M)
-    )
+    palm_z = -m.CAMERA_OFFSET_IN_FLANGE_M[2] + pz / 2  # palm centre height in camera axes
+    reach = -m.CAMERA_OFFSET_IN_FLANGE_M[0] - m.PALM_SIZE_M[0] / 2  # camera to palm side
+    upright = _box((0.01, 0.02, -0.025 - palm_z), (0, 0, (palm_z - 0.025) / 2), GRIPPER_BLACK)
+    arm = _box((reach, 0.02, 0.01), (reach / 2, 0, palm_z), GRIPPER_BLACK)
+    parts.append(_link("camera_link", 0.07, [body, upright, arm]))
+    parts.append(_joint("camera_joint", "fixed", "flange", "camera_link", xyz=m.CAMERA_OFFSET_IN_FLANGE_M))
     return parts
 
 
@@ -129,15 +133,11 @@ def ur5_urdf():
     parts = [
         '<?xml version="1.0"?>',
         '<robot name="graspfind_ur5">',
-        _link(
-            "base_link", m.BASE_MASS_KG, [_cylinder(0.075, 0.04, (0, 0, 0.02), (0, 0, 0), ARM_GREY)]
-        ),
+        _link("base_link", m.BASE_MASS_KG, [_cylinder(0.075, 0.04, (0, 0, 0.02), (0, 0, 0), ARM_GREY)]),
     ]
     parent = "base_link"
     prev_d, prev_a, prev_alpha = 0.0, 0.0, 0.0
-    for i, (name, link, (d, a, alpha)) in enumerate(
-        zip(m.JOINT_NAMES, LINK_NAMES, m.DH_PARAMETERS)
-    ):
+    for i, (name, link, (d, a, alpha)) in enumerate(zip(m.JOINT_NAMES, LINK_NAMES, m.DH_PARAMETERS)):
         parts.append(_link(link, m.LINK_MASSES_KG[i], _arm_link_visuals(i, d, a)))
         parts.append(
             _joint(
