@@ -1,0 +1,9 @@
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.10 CONFIG REQUIRED)
+
+pybind11_add_module(graspfind_cpp bindings.cpp)
+target_link_libraries(graspfind_cpp PRIVATE graspfind::core)
+graspfind_warnings(graspfind_cpp)
+
+install(TARGETS graspfind_cpp DESTINATION .)
+install(FILES graspfind_cpp.pyi DESTINATION .)
