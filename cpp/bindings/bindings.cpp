@@ -45,7 +45,9 @@ std::string shape_of(const py::array& a) {
     return s.str();
 }
 
-std::string dtype_of(const py::array& a) { return py::str(a.dtype()).cast<std::string>(); }
+std::string dtype_of(const py::array& a) {
+    return py::str(a.dtype()).cast<std::string>();
+}
 
 int checked_dim(py::ssize_t n, const char* name) {
     if (n > 1'000'000) throw py::value_error(std::string(name) + ": dimension " + std::to_string(n) + " is too large");
@@ -107,10 +109,16 @@ py::array_t<float> to_numpy(const cv::Mat1f& m) {
     return out;
 }
 
-Config config_or_default(const std::optional<Config>& config) { return config.value_or(Config{}); }
+Config config_or_default(const std::optional<Config>& config) {
+    return config.value_or(Config{});
+}
 
-py::tuple pair(const Eigen::Vector2d& p) { return py::make_tuple(p.x(), p.y()); }
-py::tuple pair(const Eigen::Vector2i& p) { return py::make_tuple(p.x(), p.y()); }
+py::tuple pair(const Eigen::Vector2d& p) {
+    return py::make_tuple(p.x(), p.y());
+}
+py::tuple pair(const Eigen::Vector2i& p) {
+    return py::make_tuple(p.x(), p.y());
+}
 
 template <typename T>
 std::string repr_candidate(const char* name, const T& c, const std::string& extra) {
@@ -124,11 +132,14 @@ std::string repr_candidate(const char* name, const T& c, const std::string& extr
 template <typename Class>
 void bind_candidate_fields(Class& cls) {
     using T = typename Class::type;
-    cls.def_property_readonly("center", [](const T& c) { return pair(c.center); }, "(u, v) pixels")
+    cls.def_property_readonly(
+           "center", [](const T& c) { return pair(c.center); }, "(u, v) pixels")
         .def_readonly("angle", &T::angle, "rad in [0, pi); the jaws close along (sin, -cos) in pixels")
         .def_readonly("width_px", &T::width_px)
-        .def_property_readonly("p1", [](const T& c) { return pair(c.p1); }, "first contact (u, v)")
-        .def_property_readonly("p2", [](const T& c) { return pair(c.p2); }, "second contact (u, v)")
+        .def_property_readonly(
+            "p1", [](const T& c) { return pair(c.p1); }, "first contact (u, v)")
+        .def_property_readonly(
+            "p2", [](const T& c) { return pair(c.p2); }, "second contact (u, v)")
         .def_readonly("depth", &T::depth, "metres at the centre")
         .def_readonly("object_id", &T::object_id);
 }
@@ -149,7 +160,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readonly("fy", &Camera::fy)
         .def_readonly("cx", &Camera::cx)
         .def_readonly("cy", &Camera::cy)
-        .def("backproject", &Camera::backproject, "u"_a, "v"_a, "z"_a, "The camera-frame point at pixel (u, v), depth z.")
+        .def("backproject", &Camera::backproject, "u"_a, "v"_a, "z"_a,
+             "The camera-frame point at pixel (u, v), depth z.")
         .def("__repr__", [](const Camera& c) {
             std::ostringstream s;
             s << "Camera(fx=" << c.fx << ", fy=" << c.fy << ", cx=" << c.cx << ", cy=" << c.cy << ")";
@@ -197,7 +209,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("range_weight", &Config::range_weight)
         .def_readwrite("grasps_per_object", &Config::grasps_per_object)
         .def_readwrite("min_object_area_px", &Config::min_object_area_px)
-        .def("validate", [](const Config& c) { validate(c); }, "Raises ValueError naming the first bad field.")
+        .def(
+            "validate", [](const Config& c) { validate(c); }, "Raises ValueError naming the first bad field.")
         .def("__repr__", [](const Config& c) {
             std::ostringstream s;
             s << "Config(edge_threshold=" << c.edge_threshold << ", antipodal_tolerance=" << c.antipodal_tolerance
@@ -236,9 +249,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readonly("width_m", &Grasp::width_m, "3-D distance between the contacts, or None without a camera")
         .def_readonly("pose", &Grasp::pose,
                       "4x4 pose in the camera frame (origin at the centre, z approach, x closing), or None")
-        .def("__repr__", [](const Grasp& g) {
-            return repr_candidate("Grasp", g, ", score=" + std::to_string(g.score));
-        });
+        .def("__repr__",
+             [](const Grasp& g) { return repr_candidate("Grasp", g, ", score=" + std::to_string(g.score)); });
 
     m.def(
         "depth_gradient",

@@ -11,8 +11,7 @@ void gradient_rows(const DepthView& depth, Gradient& g) {
     const int cols = depth.cols;
     const auto* base = static_cast<const unsigned char*>(depth.data);
     auto at = [&](int r, int c) -> double {
-        return static_cast<double>(
-            *reinterpret_cast<const T*>(base + r * depth.row_stride + c * depth.col_stride));
+        return static_cast<double>(*reinterpret_cast<const T*>(base + r * depth.row_stride + c * depth.col_stride));
     };
     for (int r = 1; r + 1 < rows; ++r) {
         float* gx = g.gx.ptr<float>(r);

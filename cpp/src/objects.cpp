@@ -107,8 +107,9 @@ ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
         return rgb.empty() ? ObjectTest::foreground : ObjectTest::color;
     }
     if (config.object_test == ObjectTest::color && rgb.empty()) {
-        throw std::invalid_argument("rgb: config.object_test is color, which needs an RGB image; pass rgb or use "
-                                    "object_test foreground");
+        throw std::invalid_argument(
+            "rgb: config.object_test is color, which needs an RGB image; pass rgb or use "
+            "object_test foreground");
     }
     return config.object_test;
 }
@@ -144,7 +145,8 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
     // Renumber the components that are large enough as 1..count, in scan order.
     std::vector<int> renumber(static_cast<std::size_t>(n), 0);
     for (int i = 1; i < n; ++i) {
-        if (stats.at<int>(i, cv::CC_STAT_AREA) >= config.min_object_area_px) renumber[static_cast<std::size_t>(i)] = ++out.count;
+        if (stats.at<int>(i, cv::CC_STAT_AREA) >= config.min_object_area_px)
+            renumber[static_cast<std::size_t>(i)] = ++out.count;
     }
     for (int r = 0; r < out.labels.rows; ++r) {
         int* l = out.labels.ptr<int>(r);

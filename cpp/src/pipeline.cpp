@@ -15,7 +15,9 @@
 namespace graspfind {
 namespace {
 
-std::string shape(int rows, int cols) { return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")"; }
+std::string shape(int rows, int cols) {
+    return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+}
 
 // The point seen at pixel (u, v), if its depth is valid and the pixel inside the image.
 std::optional<Eigen::Vector3d> point_at(const DepthView& depth, const Camera& camera, int u, int v) {
@@ -102,8 +104,7 @@ Eigen::MatrixXd grasps_to_array(const std::vector<Grasp>& grasps) {
     for (std::size_t i = 0; i < grasps.size(); ++i) {
         const Grasp& g = grasps[i];
         out.row(static_cast<Eigen::Index>(i)) << g.center.x(), g.center.y(), g.angle, g.width_px, g.score, g.support,
-            g.object_id, g.depth, g.width_m.value_or(nan), g.p1.x(), g.p1.y(), g.p2.x(), g.p2.y(),
-            g.pose ? 1.0 : 0.0;
+            g.object_id, g.depth, g.width_m.value_or(nan), g.p1.x(), g.p1.y(), g.p2.x(), g.p2.y(), g.pose ? 1.0 : 0.0;
     }
     return out;
 }

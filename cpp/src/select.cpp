@@ -15,7 +15,8 @@ std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const s
     }
     if (n_best < 1) throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
     if (grasps_per_object < 0) {
-        throw std::invalid_argument("grasps_per_object: must be non-negative, got " + std::to_string(grasps_per_object));
+        throw std::invalid_argument("grasps_per_object: must be non-negative, got " +
+                                    std::to_string(grasps_per_object));
     }
     std::vector<std::size_t> ranked(candidates.size());
     std::iota(ranked.begin(), ranked.end(), std::size_t{0});

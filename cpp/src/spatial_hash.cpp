@@ -21,9 +21,8 @@ SpatialHash::SpatialHash(const std::vector<Eigen::Vector2d>& points, double radi
     }
     order_.resize(points.size());
     std::iota(order_.begin(), order_.end(), std::size_t{0});
-    std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
-        return key(cells_[a]) < key(cells_[b]);
-    });
+    std::stable_sort(order_.begin(), order_.end(),
+                     [&](std::size_t a, std::size_t b) { return key(cells_[a]) < key(cells_[b]); });
     runs_.reserve(points.size());
     for (std::size_t k = 0; k < order_.size();) {
         const std::uint64_t cell = key(cells_[order_[k]]);

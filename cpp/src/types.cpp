@@ -18,8 +18,9 @@ DepthView contiguous_view(const std::vector<T>& depth, int rows, int cols, Depth
         throw std::invalid_argument("depth: " + std::to_string(depth.size()) + " values do not fill " +
                                     std::to_string(rows) + " x " + std::to_string(cols));
     }
-    return DepthView{depth.data(), rows, cols, static_cast<std::ptrdiff_t>(sizeof(T)) * cols,
-                     static_cast<std::ptrdiff_t>(sizeof(T)), type};
+    return DepthView{
+        depth.data(), rows, cols, static_cast<std::ptrdiff_t>(sizeof(T)) * cols, static_cast<std::ptrdiff_t>(sizeof(T)),
+        type};
 }
 
 // Each check names the field as the user spells it: "config.edge_threshold".
@@ -29,9 +30,15 @@ void require(bool ok, const char* field, const char* what, double got) {
     }
 }
 
-bool positive(double x) { return std::isfinite(x) && x > 0.0; }
-bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
-bool unit(double x) { return std::isfinite(x) && x >= 0.0 && x <= 1.0; }
+bool positive(double x) {
+    return std::isfinite(x) && x > 0.0;
+}
+bool non_negative(double x) {
+    return std::isfinite(x) && x >= 0.0;
+}
+bool unit(double x) {
+    return std::isfinite(x) && x >= 0.0 && x <= 1.0;
+}
 
 }  // namespace
 
@@ -75,8 +82,7 @@ void validate(const Config& c) {
     require(positive(c.max_opening_m), "max_opening_m", "positive and finite", c.max_opening_m);
     require(non_negative(c.min_width_m) && c.min_width_m < c.max_opening_m, "min_width_m",
             "non-negative and below max_opening_m", c.min_width_m);
-    require(positive(c.max_opening_px) && c.max_opening_px <= 1e5, "max_opening_px", "in (0, 1e5]",
-            c.max_opening_px);
+    require(positive(c.max_opening_px) && c.max_opening_px <= 1e5, "max_opening_px", "in (0, 1e5]", c.max_opening_px);
     require(non_negative(c.min_width_px) && c.min_width_px < c.max_opening_px, "min_width_px",
             "non-negative and below max_opening_px", c.min_width_px);
     require(non_negative(c.contact_length_m), "contact_length_m", "non-negative and finite", c.contact_length_m);
@@ -96,14 +102,14 @@ void validate(const Config& c) {
     require(positive(c.foreground_min_height_m), "foreground_min_height_m", "positive and finite",
             c.foreground_min_height_m);
     require(positive(c.similarity_radius_m), "similarity_radius_m", "positive and finite", c.similarity_radius_m);
-    require(positive(c.similarity_radius_px) && c.similarity_radius_px <= 1e5, "similarity_radius_px",
-            "in (0, 1e5]", c.similarity_radius_px);
+    require(positive(c.similarity_radius_px) && c.similarity_radius_px <= 1e5, "similarity_radius_px", "in (0, 1e5]",
+            c.similarity_radius_px);
     require(positive(c.similarity_angle_tolerance) && c.similarity_angle_tolerance <= M_PI / 2,
             "similarity_angle_tolerance", "in (0, pi/2] radians", c.similarity_angle_tolerance);
     require(non_negative(c.similarity_width_tolerance_m), "similarity_width_tolerance_m", "non-negative and finite",
             c.similarity_width_tolerance_m);
-    require(non_negative(c.similarity_width_tolerance_px), "similarity_width_tolerance_px",
-            "non-negative and finite", c.similarity_width_tolerance_px);
+    require(non_negative(c.similarity_width_tolerance_px), "similarity_width_tolerance_px", "non-negative and finite",
+            c.similarity_width_tolerance_px);
     require(non_negative(c.range_weight), "range_weight", "non-negative and finite", c.range_weight);
     require(c.grasps_per_object >= 0, "grasps_per_object", "non-negative", c.grasps_per_object);
     require(c.min_object_area_px >= 1, "min_object_area_px", "at least 1", c.min_object_area_px);

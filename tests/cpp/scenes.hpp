@@ -10,9 +10,9 @@
 namespace graspfind::test {
 
 struct Box {
-    double u = 0.0, v = 0.0;       //!< centre, pixels
+    double u = 0.0, v = 0.0;              //!< centre, pixels
     double size_u = 40.0, size_v = 40.0;  //!< side lengths along its own axes, pixels
-    double yaw = 0.0;              //!< rad, rotation of its axes in the image (v down)
+    double yaw = 0.0;                     //!< rad, rotation of its axes in the image (v down)
     double height_m = 0.05;
     std::uint8_t r = 255, g = 128, b = 0;  //!< orange
 };

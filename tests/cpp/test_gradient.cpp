@@ -87,8 +87,12 @@ TEST(DepthGradient, StridedViewGivesTheSameResultAsContiguous) {
     for (int v = 0; v < rows; ++v)
         for (int u = 0; u < cols; ++u)
             fortran[static_cast<std::size_t>(u * rows + v)] = d[static_cast<std::size_t>(v * cols + u)];
-    DepthView view{fortran.data(), rows, cols, static_cast<std::ptrdiff_t>(sizeof(double)),
-                   static_cast<std::ptrdiff_t>(sizeof(double)) * rows, DepthType::float64};
+    DepthView view{fortran.data(),
+                   rows,
+                   cols,
+                   static_cast<std::ptrdiff_t>(sizeof(double)),
+                   static_cast<std::ptrdiff_t>(sizeof(double)) * rows,
+                   DepthType::float64};
     const Gradient a = depth_gradient(view_of(d, rows, cols));
     const Gradient b = depth_gradient(view);
     EXPECT_EQ(cv::norm(a.magnitude, b.magnitude, cv::NORM_INF), 0.0);

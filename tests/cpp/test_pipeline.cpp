@@ -46,8 +46,8 @@ double angle_mod_pi_distance(double a, double b) {
 bool grasps_box(const Grasp& g, const Box& b) {
     const double axis_1 = grasp_angle(std::cos(b.yaw), std::sin(b.yaw));
     const double axis_2 = grasp_angle(-std::sin(b.yaw), std::cos(b.yaw));
-    const bool on_axis = std::min(angle_mod_pi_distance(g.angle, axis_1), angle_mod_pi_distance(g.angle, axis_2)) <
-                         10.0 * M_PI / 180.0;
+    const bool on_axis =
+        std::min(angle_mod_pi_distance(g.angle, axis_1), angle_mod_pi_distance(g.angle, axis_2)) < 10.0 * M_PI / 180.0;
     const double off = (g.center - Eigen::Vector2d(b.u, b.v)).norm();
     return on_axis && off < 0.2 * b.size_u && std::abs(g.width_px - b.size_u) < 0.15 * b.size_u;
 }
@@ -115,8 +115,11 @@ TEST(FindGrasp, RejectsRgbOfAnotherSizeNamingBothShapes) {
 TEST(FindGrasp, RejectsACameraWithANonPositiveFocalLength) {
     std::vector<float> d(20 * 10, 0.5f);
     for (double fx : {0.0, -1.0, std::nan("")}) {
-        expect_invalid([&] { find_grasp(view_of(d, 10, 20), RgbView{}, Camera{fx, 1, 0, 0}, Config{}, 6); },
-                       "camera: fx");
+        expect_invalid(
+            [&] {
+                find_grasp(view_of(d, 10, 20), RgbView{}, Camera{fx, 1, 0, 0}, Config{}, 6);
+            },
+            "camera: fx");
     }
     expect_invalid([&] { find_grasp(view_of(d, 10, 20), RgbView{}, Camera{1, 0, 0, 0}, Config{}, 6); }, "camera: fy");
 }

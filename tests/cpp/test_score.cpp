@@ -9,7 +9,9 @@ using graspfind::test::random_candidates;
 
 namespace {
 
-Similarity tolerances(double radius_px = 10.0) { return Similarity{radius_px, 0.2, 8.0, 1.0}; }
+Similarity tolerances(double radius_px = 10.0) {
+    return Similarity{radius_px, 0.2, 8.0, 1.0};
+}
 
 void expect_identical(const std::vector<Score>& a, const std::vector<Score>& b) {
     ASSERT_EQ(a.size(), b.size());
@@ -57,7 +59,11 @@ TEST(SpatialHashScore, MatchesBruteForceWhenAllCandidatesShareOneCell) {
 }
 
 TEST(SimilarityScore, CountsOnlyCandidatesCloseInCentreAngleAndWidth) {
-    const std::vector<Candidate> c = {at(0, 0), at(5, 0), at(0, 20), at(3, 0, 1.0), at(2, 0, 0.0, 50.0),
+    const std::vector<Candidate> c = {at(0, 0),
+                                      at(5, 0),
+                                      at(0, 20),
+                                      at(3, 0, 1.0),
+                                      at(2, 0, 0.0, 50.0),
                                       at(1, 0, M_PI - 0.05)};  // the last is close mod pi
     const auto s = score_candidates(c, tolerances());
     EXPECT_EQ(s[0].support, 2);  // at(5, 0) and the one at angle pi - 0.05

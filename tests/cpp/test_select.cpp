@@ -31,7 +31,7 @@ const Similarity kSimilarity{5.0, 0.2, 8.0, 1.0};
 
 TEST(SelectBest, EveryObjectGetsItsQuotaBeforeTheRestAreFilledByScore) {
     // Object 1 has the four best candidates, far apart; object 2 only weak ones.
-    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 100), on_object(1, 200), on_object(1, 300),
+    const std::vector<Candidate> c = {on_object(1, 0),   on_object(1, 100), on_object(1, 200), on_object(1, 300),
                                       on_object(2, 400), on_object(2, 500), on_object(2, 600)};
     const std::vector<Score> s = {scored(90), scored(80), scored(70), scored(60), scored(5), scored(4), scored(3)};
     const auto best = select_best(c, s, kSimilarity, 2, 4);

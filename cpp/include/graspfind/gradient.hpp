@@ -24,6 +24,8 @@ struct Gradient {
 Gradient depth_gradient(const DepthView& depth, bool with_direction = true);
 
 //! Whether a depth reading is usable: finite and positive.
-inline bool valid_depth(double z) { return z > 0.0 && z < 1e30; }
+inline bool valid_depth(double z) {
+    return z > 0.0 && z < 1e30;
+}
 
 }  // namespace graspfind

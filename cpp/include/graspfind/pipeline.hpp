@@ -31,9 +31,9 @@ void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera);
 
 // One row per grasp, the columns named by grasp_array_columns().
 inline const std::array<std::string, 14>& grasp_array_columns() {
-    static const std::array<std::string, 14> names = {"u", "v", "angle", "width_px", "score", "support",
-                                                       "object_id", "depth", "width_m", "p1_u", "p1_v", "p2_u",
-                                                       "p2_v", "has_pose"};
+    static const std::array<std::string, 14> names = {"u",       "v",         "angle", "width_px", "score",
+                                                      "support", "object_id", "depth", "width_m",  "p1_u",
+                                                      "p1_v",    "p2_u",      "p2_v",  "has_pose"};
     return names;
 }
 Eigen::MatrixXd grasps_to_array(const std::vector<Grasp>& grasps);

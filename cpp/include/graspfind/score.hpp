@@ -23,7 +23,7 @@ namespace graspfind {
 
 struct Similarity {
     double radius_px = 0.0;
-    double angle_tolerance = 0.0;   //!< rad
+    double angle_tolerance = 0.0;  //!< rad
     double width_tolerance_px = 0.0;
     double range_weight = 0.0;
 };
@@ -38,7 +38,6 @@ Similarity similarity_for(const std::vector<Candidate>& candidates, const std::o
 bool similar(const Candidate& a, const Candidate& b, const Similarity& similarity);
 
 std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, const Similarity& similarity);
-std::vector<Score> score_candidates_brute_force(const std::vector<Candidate>& candidates,
-                                                const Similarity& similarity);
+std::vector<Score> score_candidates_brute_force(const std::vector<Candidate>& candidates, const Similarity& similarity);
 
 }  // namespace graspfind

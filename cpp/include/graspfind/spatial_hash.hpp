@@ -47,8 +47,8 @@ private:
         return (static_cast<std::uint64_t>(cell.x) << 32) ^ (static_cast<std::uint64_t>(cell.y) & 0xffffffffu);
     }
 
-    std::vector<Cell> cells_;            //!< the cell of each point
-    std::vector<std::size_t> order_;     //!< point indices sorted by cell
+    std::vector<Cell> cells_;         //!< the cell of each point
+    std::vector<std::size_t> order_;  //!< point indices sorted by cell
     std::unordered_map<std::uint64_t, Run> runs_;
 };
 

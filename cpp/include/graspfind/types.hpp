@@ -93,30 +93,30 @@ enum class ObjectTest {
 // at its own depth (width_px = width_m * fx / z).
 struct Config {
     // search
-    double edge_threshold = 0.015;      //!< min gradient magnitude, metres per pixel (report)
-    double antipodal_tolerance = 0.2;   //!< rad; partner direction within this of pi (report)
-    double friction_coef = 0.5;         //!< Coulomb friction; contact normals inside the cone
-    double max_opening_m = 0.10;        //!< gripper's maximum opening (report: 10 cm)
-    double min_width_m = 0.005;         //!< narrower spans are noise, not objects
-    double max_opening_px = 90.0;       //!< without a camera (the report's qhigh value)
-    double min_width_px = 4.0;          //!< without a camera
+    double edge_threshold = 0.015;        //!< min gradient magnitude, metres per pixel (report)
+    double antipodal_tolerance = 0.2;     //!< rad; partner direction within this of pi (report)
+    double friction_coef = 0.5;           //!< Coulomb friction; contact normals inside the cone
+    double max_opening_m = 0.10;          //!< gripper's maximum opening (report: 10 cm)
+    double min_width_m = 0.005;           //!< narrower spans are noise, not objects
+    double max_opening_px = 90.0;         //!< without a camera (the report's qhigh value)
+    double min_width_px = 4.0;            //!< without a camera
     double flatness_tolerance_m = 0.004;  //!< surface between contacts within this of a plane
-    double contact_length_m = 0.01;     //!< each contact's edge straight over this length (a finger pad)
-    double contact_length_px = 8.0;     //!< without a camera
+    double contact_length_m = 0.01;       //!< each contact's edge straight over this length (a finger pad)
+    double contact_length_px = 8.0;       //!< without a camera
     ObjectTest object_test = ObjectTest::automatic;
     std::vector<HueRange> object_hues = {{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}};  //!< red, orange, yellow
-    double min_saturation = 0.35;       //!< HSV saturation in [0, 1] of an object's colour
-    double min_value = 0.15;            //!< HSV value in [0, 1] of an object's colour
+    double min_saturation = 0.35;           //!< HSV saturation in [0, 1] of an object's colour
+    double min_value = 0.15;                //!< HSV value in [0, 1] of an object's colour
     double foreground_min_height_m = 0.01;  //!< in front of the supporting plane, metres of depth
     // score
-    double similarity_radius_m = 0.03;    //!< centres closer than this are similar
-    double similarity_radius_px = 28.0;   //!< without a camera
+    double similarity_radius_m = 0.03;        //!< centres closer than this are similar
+    double similarity_radius_px = 28.0;       //!< without a camera
     double similarity_angle_tolerance = 0.2;  //!< rad, angles compared mod pi
     double similarity_width_tolerance_m = 0.01;
     double similarity_width_tolerance_px = 9.0;  //!< without a camera
-    double range_weight = 1.0;  //!< weight of the report's "ranges" term (central grasps win)
+    double range_weight = 1.0;                   //!< weight of the report's "ranges" term (central grasps win)
     // select
-    int grasps_per_object = 2;  //!< the report takes the two best grasps of every object
+    int grasps_per_object = 2;    //!< the report takes the two best grasps of every object
     int min_object_area_px = 30;  //!< smaller connected regions are not objects
 };
 void validate(const Config& config);  // throws std::invalid_argument naming the field
@@ -124,12 +124,12 @@ void validate(const Config& config);  // throws std::invalid_argument naming the
 // A pair of antipodal contacts found by the search.
 struct Candidate {
     Eigen::Vector2d center = Eigen::Vector2d::Zero();  //!< (u, v) pixels, midpoint of p1 and p2
-    double angle = 0.0;     //!< rad in [0, pi), see the convention above
-    double width_px = 0.0;  //!< pixel distance between the contacts
-    Eigen::Vector2i p1 = Eigen::Vector2i::Zero();  //!< first contact (u, v)
-    Eigen::Vector2i p2 = Eigen::Vector2i::Zero();  //!< second contact (u, v)
-    double depth = 0.0;     //!< metres at the centre
-    int object_id = 0;      //!< connected object region the centre lies on, from 1
+    double angle = 0.0;                                //!< rad in [0, pi), see the convention above
+    double width_px = 0.0;                             //!< pixel distance between the contacts
+    Eigen::Vector2i p1 = Eigen::Vector2i::Zero();      //!< first contact (u, v)
+    Eigen::Vector2i p2 = Eigen::Vector2i::Zero();      //!< second contact (u, v)
+    double depth = 0.0;                                //!< metres at the centre
+    int object_id = 0;                                 //!< connected object region the centre lies on, from 1
 };
 
 // The similarity of one candidate to all others (score stage).
@@ -143,8 +143,8 @@ struct Score {
 struct Grasp : Candidate {
     double score = 0.0;
     int support = 0;
-    std::optional<double> width_m;           //!< 3-D distance between the contacts
-    std::optional<Eigen::Matrix4d> pose;     //!< camera frame: origin at the centre, z approach, x closing
+    std::optional<double> width_m;        //!< 3-D distance between the contacts
+    std::optional<Eigen::Matrix4d> pose;  //!< camera frame: origin at the centre, z approach, x closing
 };
 
 }  // namespace graspfind

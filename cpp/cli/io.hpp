@@ -1,0 +1,85 @@
+// File input and output for graspfind_cli: depth and RGB images from disk, the camera and the
+// configuration as JSON, the grasps as JSON, and the grasps drawn over an image.
+//
+// Every function that reads a file throws std::invalid_argument with a message that starts with
+// the path and says what is wrong ("depth.npy: unsupported dtype '<i8' ..."), so the CLI can print
+// it as its one line of error.
+#pragma once
+
+#include "graspfind/types.hpp"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+namespace graspfind {
+
+// A depth image in metres that owns its pixels: CV_32FC1 or CV_64FC1, continuous, C order.
+struct DepthImage {
+    cv::Mat data;
+    DepthView view() const;
+    int rows() const { return data.rows; }
+    int cols() const { return data.cols; }
+};
+
+// An RGB image that owns its pixels: CV_8UC3, continuous, channels in R, G, B order.
+struct RgbImage {
+    cv::Mat data;
+    RgbView view() const;
+    int rows() const { return data.rows; }
+    int cols() const { return data.cols; }
+};
+
+// Depth from a file, chosen by content (a .npy by its magic or its extension, else OpenCV):
+//   16-bit PNG (or TIFF)   millimetres, converted exactly to metres as value / 1000.0 (CV_64F); 0 stays 0
+//   float32/64 TIFF, EXR   metres, kept as they are (EXR: sets OPENCV_IO_ENABLE_OPENEXR=1 if unset)
+//   .npy                   float32 or float64 metres, or uint16 millimetres; 2-D, C or Fortran order
+// 8-bit, multi-channel and other images are rejected, never reinterpreted as metres.
+DepthImage read_depth(const std::string& path);
+
+// A NumPy .npy file's bytes as depth (format versions 1, 2 and 3, little-endian '<f4', '<f8' or
+// '<u2', 2-D, C or Fortran order, nothing after the data). `name` starts every error message.
+DepthImage parse_npy(const std::string& bytes, const std::string& name);
+
+// RGB from a PNG or JPEG (anything cv::imread reads at 8 bits a channel): grey and BGRA are
+// converted to RGB, 16-bit images are rejected.
+RgbImage read_rgb(const std::string& path);
+
+// {"fx": .., "fy": .., "cx": .., "cy": ..}, pixels; every field required and numeric, no others.
+// Validated (positive finite focal lengths). Errors start with "camera: ".
+Camera camera_from_json(const nlohmann::json& json);
+nlohmann::json to_json(const Camera& camera);
+
+// Every field of Config under its C++ name; object_test as "automatic", "color" or "foreground";
+// object_hues as [[lo_deg, hi_deg], ...]. Keys not given keep the values of `base`; an unknown key
+// is an error naming it. The result is validated. Errors start with "config: ".
+Config config_from_json(const nlohmann::json& json, const Config& base = Config{});
+nlohmann::json to_json(const Config& config);
+
+// Read and parse a JSON file; errors start with the path.
+Camera read_camera(const std::string& path);
+Config read_config(const std::string& path);
+
+// One object per grasp: center [u, v], angle, width_px, p1 [u, v], p2 [u, v], score, support,
+// object_id, depth, and width_m and pose (4x4, row by row) when the grasp has them.
+nlohmann::json to_json(const Grasp& grasp);
+nlohmann::json to_json(const std::vector<Grasp>& grasps);
+
+// A grey picture of the depth (CV_8UC3, RGB): near is bright, far is dark, no reading is black.
+cv::Mat depth_picture(const DepthImage& depth);
+
+// The grasps drawn over a copy of `image` (CV_8UC3 in RGB order, or CV_8UC1 grey), as in the
+// report's figures: each jaw a red segment through its contact, perpendicular to the closing
+// direction and 0.4 x width long (at least 7 px), a thin red line between the contacts, and the
+// centre a green dot. Returns CV_8UC3, RGB.
+cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Grasp>& grasps);
+
+// Writes an RGB (or grey) 8-bit image as PNG; throws "PATH: cannot write" on failure.
+void write_png(const std::string& path, const cv::Mat& rgb);
+
+// Writes text to a file; throws "PATH: cannot write" on failure.
+void write_text(const std::string& path, const std::string& text);
+
+}  // namespace graspfind
