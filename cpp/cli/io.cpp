@@ -18,7 +18,7 @@
 namespace graspfind {
 namespace {
 
-using nlohmann::json;
+using json = Json;
 
 [[noreturn]] void fail(const std::string& name, const std::string& what) {
     throw std::invalid_argument(name + ": " + what);
@@ -202,8 +202,8 @@ class NpyHeader {
         }
     }
 
-    const std::string& s_;
-    const std::string& name_;
+    std::string s_;
+    std::string name_;
     std::size_t i_ = 0;
     bool has_descr = false, has_fortran = false, has_shape = false;
 };
@@ -292,7 +292,7 @@ json parse_json_file(const std::string& path) {
     const std::string text = read_bytes(path);
     try {
         return json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const nlohmann::json::parse_error& e) {
         fail(path, std::string("not valid JSON (") + e.what() + ")");
     }
 }

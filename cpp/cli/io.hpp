@@ -16,6 +16,9 @@
 
 namespace graspfind {
 
+// JSON that keeps the order of its keys, so the output reads in the documented order.
+using Json = nlohmann::ordered_json;
+
 // A depth image in metres that owns its pixels: CV_32FC1 or CV_64FC1, continuous, C order.
 struct DepthImage {
     cv::Mat data;
@@ -49,14 +52,14 @@ RgbImage read_rgb(const std::string& path);
 
 // {"fx": .., "fy": .., "cx": .., "cy": ..}, pixels; every field required and numeric, no others.
 // Validated (positive finite focal lengths). Errors start with "camera: ".
-Camera camera_from_json(const nlohmann::json& json);
-nlohmann::json to_json(const Camera& camera);
+Camera camera_from_json(const Json& json);
+Json to_json(const Camera& camera);
 
 // Every field of Config under its C++ name; object_test as "automatic", "color" or "foreground";
 // object_hues as [[lo_deg, hi_deg], ...]. Keys not given keep the values of `base`; an unknown key
 // is an error naming it. The result is validated. Errors start with "config: ".
-Config config_from_json(const nlohmann::json& json, const Config& base = Config{});
-nlohmann::json to_json(const Config& config);
+Config config_from_json(const Json& json, const Config& base = Config{});
+Json to_json(const Config& config);
 
 // Read and parse a JSON file; errors start with the path.
 Camera read_camera(const std::string& path);
@@ -64,8 +67,8 @@ Config read_config(const std::string& path);
 
 // One object per grasp: center [u, v], angle, width_px, p1 [u, v], p2 [u, v], score, support,
 // object_id, depth, and width_m and pose (4x4, row by row) when the grasp has them.
-nlohmann::json to_json(const Grasp& grasp);
-nlohmann::json to_json(const std::vector<Grasp>& grasps);
+Json to_json(const Grasp& grasp);
+Json to_json(const std::vector<Grasp>& grasps);
 
 // A grey picture of the depth (CV_8UC3, RGB): near is bright, far is dark, no reading is black.
 cv::Mat depth_picture(const DepthImage& depth);

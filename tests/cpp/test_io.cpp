@@ -1,0 +1,3 @@
+#include "io.hpp"
+
+#include <gtest/gtest.h>
