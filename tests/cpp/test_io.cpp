@@ -1,3 +1,633 @@
+// File input and JSON of graspfind_cli (cpp/cli/io.hpp): every file is written here, in the test.
 #include "io.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace graspfind {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh directory per test, removed afterwards.
+class TempDir {
+  public:
+    TempDir() {
+        std::random_device rd;
+        dir_ = fs::temp_directory_path() / ("graspfind_test_io_" + std::to_string(rd()) + std::to_string(rd()));
+        fs::create_directories(dir_);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    std::string write(const std::string& name, const std::string& bytes) const {
+        std::ofstream out(path(name), std::ios::binary);
+        out << bytes;
+        return path(name);
+    }
+
+  private:
+    fs::path dir_;
+};
+
+// The message of the std::invalid_argument that `f` throws, or "" if it throws none.
+std::string error_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const std::invalid_argument& e) {
+        return e.what();
+    }
+    return "";
+}
+
+bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+// A .npy file's bytes as NumPy writes them: magic, version, header length, the dict literal
+// padded with spaces to a multiple of 64 bytes and ended by '\n', then the data.
+std::string npy_from_dict(const std::string& dict, const std::string& data, int major = 1) {
+    const std::size_t prefix = major == 1 ? 10 : 12;
+    std::string header = dict;
+    while ((prefix + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    std::string out = std::string("\x93NUMPY", 6) + static_cast<char>(major) + '\0';
+    const std::size_t n = header.size();
+    out += static_cast<char>(n & 0xff);
+    out += static_cast<char>((n >> 8) & 0xff);
+    if (major > 1) {
+        out += static_cast<char>((n >> 16) & 0xff);
+        out += static_cast<char>((n >> 24) & 0xff);
+    }
+    return out + header + data;
+}
+
+std::string npy_bytes(const std::string& descr, bool fortran, const std::string& shape, const std::string& data,
+                      int major = 1) {
+    return npy_from_dict("{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") +
+                             ", 'shape': " + shape + ", }",
+                         data, major);
+}
+
+template <typename T>
+std::string raw(const std::vector<T>& values) {
+    std::string s(values.size() * sizeof(T), '\0');
+    std::memcpy(s.data(), values.data(), s.size());
+    return s;
+}
+
+// A 3 x 4 image whose value at (r, c) is value(r, c); `fortran` gives the column-major bytes.
+template <typename T>
+std::vector<T> grid(bool fortran, const std::function<T(int, int)>& value) {
+    std::vector<T> v;
+    if (fortran) {
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 3; ++r) v.push_back(value(r, c));
+    } else {
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) v.push_back(value(r, c));
+    }
+    return v;
+}
+
+double metres(int r, int c) { return 0.5 + 0.01 * r + 0.001 * c + 1e-9; }
+
+void expect_metres(const DepthImage& d, int type) {
+    ASSERT_EQ(d.rows(), 3);
+    ASSERT_EQ(d.cols(), 4);
+    ASSERT_EQ(d.data.type(), type);
+    const DepthView v = d.view();
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 4; ++c) {
+            const double expected = type == CV_32F ? static_cast<double>(static_cast<float>(metres(r, c))) : metres(r, c);
+            EXPECT_EQ(v.at(r, c), expected) << r << ", " << c;
+        }
+    }
+}
+
+// ---- depth images ----------------------------------------------------------------------------
+
+TEST(DepthIo, SixteenBitPngIsMillimetres) {
+    TempDir dir;
+    cv::Mat mm(2, 3, CV_16UC1);
+    const std::uint16_t values[] = {0, 600, 1234, 1, 999, 65535};
+    std::memcpy(mm.data, values, sizeof values);
+    ASSERT_TRUE(cv::imwrite(dir.path("depth.png"), mm));
+    const DepthImage d = read_depth(dir.path("depth.png"));
+    ASSERT_EQ(d.rows(), 2);
+    ASSERT_EQ(d.cols(), 3);
+    const DepthView v = d.view();
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(v.at(k / 3, k % 3), values[k] / 1000.0) << k;
+    EXPECT_EQ(v.at(0, 0), 0.0);  // no reading stays no reading
+}
+
+TEST(DepthIo, EightBitPngIsRejectedNamingTheProblem) {
+    TempDir dir;
+    ASSERT_TRUE(cv::imwrite(dir.path("depth8.png"), cv::Mat(4, 4, CV_8UC1, cv::Scalar(100))));
+    const std::string e = error_of([&] { read_depth(dir.path("depth8.png")); });
+    EXPECT_TRUE(starts_with(e, dir.path("depth8.png") + ": ")) << e;
+    EXPECT_NE(e.find("8-bit"), std::string::npos) << e;
+    EXPECT_NE(e.find("16-bit PNG in millimetres"), std::string::npos) << e;
+}
+
+TEST(DepthIo, ColourPngIsRejectedAsDepth) {
+    TempDir dir;
+    ASSERT_TRUE(cv::imwrite(dir.path("colour.png"), cv::Mat(4, 4, CV_16UC3, cv::Scalar(1, 2, 3))));
+    const std::string e = error_of([&] { read_depth(dir.path("colour.png")); });
+    EXPECT_TRUE(starts_with(e, dir.path("colour.png") + ": ")) << e;
+    EXPECT_NE(e.find("3 channels"), std::string::npos) << e;
+}
+
+TEST(DepthIo, FloatTiffIsMetres) {
+    TempDir dir;
+    cv::Mat m(3, 4, CV_32FC1);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) m.at<float>(r, c) = static_cast<float>(metres(r, c));
+    m.at<float>(0, 0) = 0.0f;
+    ASSERT_TRUE(cv::imwrite(dir.path("depth.tiff"), m));
+    const DepthImage d = read_depth(dir.path("depth.tiff"));
+    ASSERT_EQ(d.data.type(), CV_32FC1);
+    const DepthView v = d.view();
+    EXPECT_EQ(v.at(0, 0), 0.0);
+    EXPECT_EQ(v.at(2, 3), static_cast<double>(static_cast<float>(metres(2, 3))));
+}
+
+TEST(DepthIo, FloatExrIsMetres) {
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+    TempDir dir;
+    cv::Mat m(3, 4, CV_32FC1, cv::Scalar(0.625));
+    bool written = false;
+    try {
+        written = cv::imwrite(dir.path("depth.exr"), m);
+    } catch (const cv::Exception&) {
+    }
+    if (!written) GTEST_SKIP() << "this OpenCV cannot write EXR";
+    const DepthImage d = read_depth(dir.path("depth.exr"));
+    ASSERT_EQ(d.data.type(), CV_32FC1);
+    EXPECT_EQ(d.view().at(1, 2), 0.625);
+}
+
+TEST(DepthIo, MissingFileIsNamed) {
+    TempDir dir;
+    EXPECT_EQ(error_of([&] { read_depth(dir.path("none.png")); }), dir.path("none.png") + ": no such file");
+    EXPECT_EQ(error_of([&] { read_rgb(dir.path("none.png")); }), dir.path("none.png") + ": no such file");
+}
+
+TEST(DepthIo, DirectoryIsNotAFile) {
+    TempDir dir;
+    EXPECT_EQ(error_of([&] { read_depth(dir.path("")); }), dir.path("") + ": is not a regular file");
+}
+
+TEST(DepthIo, GarbageIsNotAnImage) {
+    TempDir dir;
+    const std::string path = dir.write("depth.png", "this is not a PNG at all");
+    const std::string e = error_of([&] { read_depth(path); });
+    EXPECT_TRUE(starts_with(e, path + ": cannot be read as an image")) << e;
+}
+
+TEST(DepthIo, NpyIsRecognisedByItsMagicWhateverItsName) {
+    TempDir dir;
+    const std::string path = dir.write("depth.bin", npy_bytes("<f8", false, "(3, 4)", raw(grid<double>(false, metres))));
+    expect_metres(read_depth(path), CV_64F);
+}
+
+// ---- RGB images ------------------------------------------------------------------------------
+
+TEST(RgbIo, PngIsConvertedFromBgrToRgb) {
+    TempDir dir;
+    ASSERT_TRUE(cv::imwrite(dir.path("rgb.png"), cv::Mat(2, 3, CV_8UC3, cv::Scalar(10, 20, 30))));  // B, G, R
+    const RgbImage rgb = read_rgb(dir.path("rgb.png"));
+    const RgbView v = rgb.view();
+    ASSERT_EQ(v.rows, 2);
+    ASSERT_EQ(v.cols, 3);
+    EXPECT_EQ(v.at(1, 2, 0), 30);
+    EXPECT_EQ(v.at(1, 2, 1), 20);
+    EXPECT_EQ(v.at(1, 2, 2), 10);
+}
+
+TEST(RgbIo, GreyAndFourChannelPngAreConverted) {
+    TempDir dir;
+    ASSERT_TRUE(cv::imwrite(dir.path("grey.png"), cv::Mat(2, 2, CV_8UC1, cv::Scalar(77))));
+    ASSERT_TRUE(cv::imwrite(dir.path("bgra.png"), cv::Mat(2, 2, CV_8UC4, cv::Scalar(1, 2, 3, 255))));
+    const RgbImage grey = read_rgb(dir.path("grey.png"));
+    EXPECT_EQ(grey.data.type(), CV_8UC3);
+    EXPECT_EQ(grey.view().at(1, 1, 2), 77);
+    const RgbImage bgra = read_rgb(dir.path("bgra.png"));
+    EXPECT_EQ(bgra.data.type(), CV_8UC3);
+    EXPECT_EQ(bgra.view().at(0, 0, 0), 3);
+}
+
+TEST(RgbIo, SixteenBitRgbIsRejected) {
+    TempDir dir;
+    ASSERT_TRUE(cv::imwrite(dir.path("rgb16.png"), cv::Mat(2, 2, CV_16UC3, cv::Scalar(1000, 2000, 3000))));
+    const std::string e = error_of([&] { read_rgb(dir.path("rgb16.png")); });
+    EXPECT_EQ(e, dir.path("rgb16.png") + ": 16-bit image, rgb must be 8 bits a channel");
+}
+
+// ---- .npy ------------------------------------------------------------------------------------
+
+TEST(ReadNpy, Float32InCOrder) {
+    TempDir dir;
+    const auto data = raw(grid<float>(false, [](int r, int c) { return static_cast<float>(metres(r, c)); }));
+    expect_metres(read_depth(dir.write("d.npy", npy_bytes("<f4", false, "(3, 4)", data))), CV_32F);
+}
+
+TEST(ReadNpy, Float32InFortranOrder) {
+    TempDir dir;
+    const auto data = raw(grid<float>(true, [](int r, int c) { return static_cast<float>(metres(r, c)); }));
+    expect_metres(read_depth(dir.write("d.npy", npy_bytes("<f4", true, "(3, 4)", data))), CV_32F);
+}
+
+TEST(ReadNpy, Float64InCOrder) {
+    TempDir dir;
+    expect_metres(read_depth(dir.write("d.npy", npy_bytes("<f8", false, "(3, 4)", raw(grid<double>(false, metres))))),
+                  CV_64F);
+}
+
+TEST(ReadNpy, Float64InFortranOrder) {
+    TempDir dir;
+    expect_metres(read_depth(dir.write("d.npy", npy_bytes("<f8", true, "(3, 4)", raw(grid<double>(true, metres))))),
+                  CV_64F);
+}
+
+std::uint16_t millimetres(int r, int c) { return static_cast<std::uint16_t>(r == 0 && c == 0 ? 0 : 500 + 10 * r + c); }
+
+void expect_millimetres(const DepthImage& d) {
+    ASSERT_EQ(d.rows(), 3);
+    ASSERT_EQ(d.cols(), 4);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) EXPECT_EQ(d.view().at(r, c), millimetres(r, c) / 1000.0);
+}
+
+TEST(ReadNpy, Uint16IsMillimetresInCOrder) {
+    TempDir dir;
+    expect_millimetres(
+        read_depth(dir.write("d.npy", npy_bytes("<u2", false, "(3, 4)", raw(grid<std::uint16_t>(false, millimetres))))));
+}
+
+TEST(ReadNpy, Uint16IsMillimetresInFortranOrder) {
+    TempDir dir;
+    expect_millimetres(
+        read_depth(dir.write("d.npy", npy_bytes("<u2", true, "(3, 4)", raw(grid<std::uint16_t>(true, millimetres))))));
+}
+
+TEST(ReadNpy, ReadsFormatVersionsTwoAndThree) {
+    const auto data = raw(grid<double>(false, metres));
+    expect_metres(parse_npy(npy_bytes("<f8", false, "(3, 4)", data, 2), "v2.npy"), CV_64F);
+    expect_metres(parse_npy(npy_bytes("<f8", false, "(3, 4)", data, 3), "v3.npy"), CV_64F);
+}
+
+TEST(ReadNpy, AcceptsDoubleQuotesAndKeysInAnyOrder) {
+    const std::string dict = "{\"shape\": (3,4), \"fortran_order\": False, \"descr\": \"<f8\"}";
+    expect_metres(parse_npy(npy_from_dict(dict, raw(grid<double>(false, metres))), "d.npy"), CV_64F);
+}
+
+// Each malformed file gives one message that starts with its name and says what is wrong.
+std::string npy_error(const std::string& bytes) {
+    return error_of([&] { parse_npy(bytes, "depth.npy"); });
+}
+
+TEST(ReadNpy, RejectsBadMagic) {
+    EXPECT_EQ(npy_error("\x93NUMPZ\x01\x00\x10\x00"), "depth.npy: not a .npy file (bad magic)");
+    EXPECT_EQ(npy_error(""), "depth.npy: not a .npy file (bad magic)");
+}
+
+TEST(ReadNpy, RejectsUnknownVersion) {
+    std::string bytes = npy_bytes("<f4", false, "(1, 1)", std::string(4, '\0'));
+    bytes[6] = 4;
+    EXPECT_EQ(npy_error(bytes), "depth.npy: unsupported .npy version 4.0 (1.0, 2.0 and 3.0 are read)");
+}
+
+TEST(ReadNpy, RejectsTruncatedFiles) {
+    const std::string bytes = npy_bytes("<f4", false, "(3, 4)", std::string(48, '\0'));
+    EXPECT_EQ(npy_error(bytes.substr(0, 8)), "depth.npy: truncated .npy file (no header length)");
+    EXPECT_EQ(npy_error(bytes.substr(0, 40)), "depth.npy: truncated .npy header");
+    EXPECT_EQ(npy_error(bytes.substr(0, bytes.size() - 1)),
+              "depth.npy: data is 47 bytes but shape (3, 4) of '<f4' needs 48");
+}
+
+TEST(ReadNpy, RejectsDataOfTheWrongSize) {
+    EXPECT_EQ(npy_error(npy_bytes("<f8", false, "(3, 4)", std::string(100, '\0'))),
+              "depth.npy: data is 100 bytes but shape (3, 4) of '<f8' needs 96");
+}
+
+TEST(ReadNpy, RejectsInt64NamingTheDtype) {
+    EXPECT_EQ(npy_error(npy_bytes("<i8", false, "(3, 4)", std::string(96, '\0'))),
+              "depth.npy: unsupported dtype '<i8' (use float32, float64 or uint16)");
+}
+
+TEST(ReadNpy, RejectsBigEndianFloat) {
+    EXPECT_EQ(npy_error(npy_bytes(">f4", false, "(3, 4)", std::string(48, '\0'))),
+              "depth.npy: unsupported dtype '>f4' (use float32, float64 or uint16, little-endian)");
+}
+
+TEST(ReadNpy, RejectsUint8) {
+    EXPECT_EQ(npy_error(npy_bytes("|u1", false, "(3, 4)", std::string(12, '\0'))),
+              "depth.npy: unsupported dtype '|u1' (use float32, float64 or uint16)");
+}
+
+TEST(ReadNpy, RejectsThreeDimensionalShape) {
+    EXPECT_EQ(npy_error(npy_bytes("<f4", false, "(3, 4, 3)", std::string(144, '\0'))),
+              "depth.npy: shape (3, 4, 3) is not 2-D (depth must be rows x columns)");
+}
+
+TEST(ReadNpy, RejectsOneDimensionalShape) {
+    EXPECT_EQ(npy_error(npy_bytes("<f4", false, "(12,)", std::string(48, '\0'))),
+              "depth.npy: shape (12,) is not 2-D (depth must be rows x columns)");
+}
+
+TEST(ReadNpy, RejectsEmptyArray) {
+    EXPECT_EQ(npy_error(npy_bytes("<f4", false, "(0, 4)", "")), "depth.npy: empty array, shape (0, 4)");
+}
+
+TEST(ReadNpy, RejectsAbsurdSizesBeforeAllocating) {
+    EXPECT_EQ(npy_error(npy_bytes("<f8", false, "(4000000000, 4000000000)", std::string(8, '\0'))),
+              "depth.npy: absurd shape (4000000000, 4000000000)");
+    EXPECT_EQ(npy_error(npy_bytes("<f8", false, "(99999999999999999999999, 1)", "")),
+              "depth.npy: absurd .npy shape: a dimension exceeds 2^40");
+    // Fits an int on each side, but far more data than the file holds.
+    EXPECT_EQ(npy_error(npy_bytes("<f8", false, "(100000000, 100)", std::string(8, '\0'))),
+              "depth.npy: data is 8 bytes but shape (100000000, 100) of '<f8' needs 80000000000");
+}
+
+TEST(ReadNpy, RejectsMalformedHeaders) {
+    const std::string data(48, '\0');
+    auto with_dict = [&](const std::string& dict) { return npy_error(npy_from_dict(dict, data)); };
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'shape': (3, 4), }"), "depth.npy: malformed .npy header: no 'fortran_order'");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'fortran_order': False, 'shape': (3, 4), 'x': 1}"),
+              "depth.npy: malformed .npy header: unexpected key 'x'");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'fortran_order': 0, 'shape': (3, 4), }"),
+              "depth.npy: malformed .npy header: fortran_order must be True or False");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'fortran_order': False, 'shape': [3, 4], }"),
+              "depth.npy: malformed .npy header: expected '('");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'fortran_order': False, 'shape': (3, -4), }"),
+              "depth.npy: malformed .npy header: shape must be a tuple of integers");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'descr': '<f4', 'fortran_order': False, 'shape': (3, 4)}"),
+              "depth.npy: malformed .npy header: duplicate key 'descr'");
+    EXPECT_EQ(with_dict("{'descr': '<f4', 'fortran_order': False, 'shape': (3, 4)} x"),
+              "depth.npy: malformed .npy header: text after the closing '}'");
+    EXPECT_EQ(with_dict("['descr']"), "depth.npy: malformed .npy header: expected '{'");
+}
+
+TEST(ReadNpy, FileErrorsStartWithThePath) {
+    TempDir dir;
+    const std::string path = dir.write("bad.npy", npy_bytes("<i8", false, "(3, 4)", std::string(96, '\0')));
+    EXPECT_EQ(error_of([&] { read_depth(path); }), path + ": unsupported dtype '<i8' (use float32, float64 or uint16)");
+}
+
+// ---- camera and config JSON ------------------------------------------------------------------
+
+TEST(CameraJson, ReadsAllFourFields) {
+    const Camera c = camera_from_json(Json::parse(R"({"fx": 500, "fy": 501.5, "cx": 99.5, "cy": 79.5})"));
+    EXPECT_EQ(c.fx, 500.0);
+    EXPECT_EQ(c.fy, 501.5);
+    EXPECT_EQ(c.cx, 99.5);
+    EXPECT_EQ(c.cy, 79.5);
+    const Camera back = camera_from_json(to_json(c));
+    EXPECT_EQ(back.fy, 501.5);
+}
+
+TEST(CameraJson, NamesAMissingField) {
+    EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": 500, "fy": 500, "cx": 1})")); }),
+              "camera: cy is missing");
+}
+
+TEST(CameraJson, NamesANonNumericField) {
+    EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": "500", "fy": 500, "cx": 1, "cy": 1})")); }),
+              "camera: fx must be a number, got \"500\"");
+    EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": 500, "fy": true, "cx": 1, "cy": 1})")); }),
+              "camera: fy must be a number, got true");
+}
+
+TEST(CameraJson, NamesAnUnknownKeyAndRejectsNonObjects) {
+    EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": 1, "fy": 1, "cx": 1, "cy": 1, "k1": 0})")); }),
+              "camera: unknown key 'k1' (expected fx, fy, cx, cy)");
+    EXPECT_TRUE(starts_with(error_of([] { camera_from_json(Json::parse("[1, 2, 3, 4]")); }), "camera: expected an object"));
+}
+
+TEST(CameraJson, ValidatesTheFocalLength) {
+    EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": -5, "fy": 500, "cx": 1, "cy": 1})")); }),
+              "camera: fx must be positive and finite, got -5");
+}
+
+TEST(CameraJson, FileErrorsStartWithThePath) {
+    TempDir dir;
+    const std::string bad = dir.write("cam.json", R"({"fx": 500, "fy": 500, "cx": 1})");
+    EXPECT_EQ(error_of([&] { read_camera(bad); }), bad + ": camera: cy is missing");
+    const std::string broken = dir.write("broken.json", "{\"fx\": 500,");
+    EXPECT_TRUE(starts_with(error_of([&] { read_camera(broken); }), broken + ": not valid JSON"));
+    EXPECT_EQ(error_of([&] { read_camera(dir.path("none.json")); }), dir.path("none.json") + ": no such file");
+    const std::string good = dir.write("good.json", R"({"fx": 500, "fy": 500, "cx": 1, "cy": 2})");
+    EXPECT_EQ(read_camera(good).cy, 2.0);
+}
+
+// A Config with every field away from its default.
+Config unusual_config() {
+    Config c;
+    c.edge_threshold = 0.02;
+    c.antipodal_tolerance = 0.25;
+    c.friction_coef = 0.6;
+    c.max_opening_m = 0.12;
+    c.min_width_m = 0.006;
+    c.max_opening_px = 100.0;
+    c.min_width_px = 5.0;
+    c.flatness_tolerance_m = 0.005;
+    c.contact_length_m = 0.02;
+    c.contact_length_px = 9.0;
+    c.object_test = ObjectTest::foreground;
+    c.object_hues = {{350.0, 10.0}, {100.5, 140.0}};
+    c.min_saturation = 0.4;
+    c.min_value = 0.2;
+    c.foreground_min_height_m = 0.02;
+    c.similarity_radius_m = 0.04;
+    c.similarity_radius_px = 30.0;
+    c.similarity_angle_tolerance = 0.3;
+    c.similarity_width_tolerance_m = 0.02;
+    c.similarity_width_tolerance_px = 10.0;
+    c.range_weight = 0.5;
+    c.grasps_per_object = 3;
+    c.min_object_area_px = 40;
+    return c;
+}
+
+TEST(ConfigJson, RoundTripKeepsEveryField) {
+    const Config c = unusual_config();
+    const Json j = to_json(c);
+    const Json defaults = to_json(Config{});
+    ASSERT_EQ(j.size(), defaults.size());
+    for (const auto& item : defaults.items()) EXPECT_NE(j.at(item.key()), item.value()) << item.key() << " not changed";
+    const Config back = config_from_json(j);
+    EXPECT_EQ(to_json(back), j);
+    EXPECT_EQ(back.object_test, ObjectTest::foreground);
+    ASSERT_EQ(back.object_hues.size(), 2u);
+    EXPECT_EQ(back.object_hues[1].lo_deg, 100.5);
+    EXPECT_EQ(back.min_object_area_px, 40);
+}
+
+TEST(ConfigJson, WritesEveryFieldByItsCppName) {
+    const Json j = to_json(Config{});
+    EXPECT_EQ(j.at("edge_threshold"), 0.015);
+    EXPECT_EQ(j.at("object_test"), "automatic");
+    EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
+    EXPECT_EQ(j.at("grasps_per_object"), 2);
+    EXPECT_EQ(j.size(), 23u);  // every field of Config: update with it
+}
+
+TEST(ConfigJson, MissingKeysKeepTheDefaults) {
+    const Config c = config_from_json(Json::parse(R"({"edge_threshold": 0.03, "object_test": "color"})"));
+    EXPECT_EQ(c.edge_threshold, 0.03);
+    EXPECT_EQ(c.object_test, ObjectTest::color);
+    Json expected = to_json(Config{});
+    expected["edge_threshold"] = 0.03;
+    expected["object_test"] = "color";
+    EXPECT_EQ(to_json(c), expected);
+    EXPECT_EQ(to_json(config_from_json(Json::object())), to_json(Config{}));
+}
+
+TEST(ConfigJson, NamesAnUnknownKey) {
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"edge_treshold": 0.03})")); }),
+              "config: unknown key 'edge_treshold'");
+}
+
+TEST(ConfigJson, NamesAFieldOfTheWrongType) {
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"edge_threshold": "0.03"})")); }),
+              "config: edge_threshold must be a number, got \"0.03\"");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"grasps_per_object": 2.5})")); }),
+              "config: grasps_per_object must be an integer, got 2.5");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"min_object_area_px": 1e12})")); }),
+              "config: min_object_area_px must be an integer, got 1000000000000.0");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"min_object_area_px": 10000000000000})")); }),
+              "config: min_object_area_px is out of range, got 10000000000000");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"object_test": "rgb"})")); }),
+              "config: object_test must be \"automatic\", \"color\" or \"foreground\", got \"rgb\"");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"object_hues": [[1, 2, 3]]})")); }),
+              "config: object_hues must be a list of [lo_deg, hi_deg] pairs, got [1,2,3]");
+    EXPECT_TRUE(starts_with(error_of([] { config_from_json(Json::parse("[]")); }), "config: expected an object"));
+}
+
+TEST(ConfigJson, IsValidatedAfterLoading) {
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"edge_threshold": -1})")); }),
+              "config: edge_threshold must be positive and finite (metres per pixel), got -1");
+    EXPECT_EQ(error_of([] { config_from_json(Json::parse(R"({"object_hues": [[0, 400]]})")); }),
+              "config: object_hues hi_deg must be in [0, 360], got 400");
+}
+
+TEST(ConfigJson, FileErrorsStartWithThePath) {
+    TempDir dir;
+    const std::string path = dir.write("cfg.json", R"({"edge_treshold": 1})");
+    EXPECT_EQ(error_of([&] { read_config(path); }), path + ": config: unknown key 'edge_treshold'");
+    EXPECT_EQ(read_config(dir.write("ok.json", R"({"range_weight": 2})")).range_weight, 2.0);
+}
+
+// ---- grasps ----------------------------------------------------------------------------------
+
+Grasp horizontal_grasp() {
+    Grasp g;
+    g.center = {40.0, 30.0};
+    g.angle = M_PI / 2;  // closes horizontally on screen
+    g.width_px = 40.0;
+    g.p1 = {20, 30};
+    g.p2 = {60, 30};
+    g.score = 12.5;
+    g.support = 12;
+    g.object_id = 1;
+    g.depth = 0.55;
+    return g;
+}
+
+TEST(GraspJson, HasEveryFieldAndMetricOnesOnlyWhenPresent) {
+    Grasp g = horizontal_grasp();
+    Json j = to_json(std::vector<Grasp>{g});
+    ASSERT_EQ(j.size(), 1u);
+    EXPECT_EQ(j[0], Json::parse(R"({"center": [40.0, 30.0], "angle": 1.5707963267948966, "width_px": 40.0,
+                                    "p1": [20, 30], "p2": [60, 30], "score": 12.5, "support": 12,
+                                    "object_id": 1, "depth": 0.55})"));
+    g.width_m = 0.044;
+    Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+    pose(0, 3) = 0.1;
+    pose(2, 3) = 0.55;
+    g.pose = pose;
+    j = to_json(g);
+    EXPECT_EQ(j.at("width_m"), 0.044);
+    EXPECT_EQ(j.at("pose"), Json::parse("[[1.0, 0.0, 0.0, 0.1], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.55],"
+                                        " [0.0, 0.0, 0.0, 1.0]]"));
+}
+
+// ---- drawing ---------------------------------------------------------------------------------
+
+bool is_colour(const cv::Mat& rgb, int u, int v, int r, int g, int b) {
+    const cv::Vec3b p = rgb.at<cv::Vec3b>(v, u);
+    return p[0] == r && p[1] == g && p[2] == b;
+}
+
+TEST(DrawGraspsIo, JawsAreRedAndTheCentreGreen) {
+    const cv::Mat grey(60, 80, CV_8UC3, cv::Scalar(128, 128, 128));
+    const cv::Mat out = draw_grasps(grey, {horizontal_grasp()});
+    ASSERT_EQ(out.type(), CV_8UC3);
+    ASSERT_EQ(out.size(), grey.size());
+    // Jaws: vertical segments through p1 = (20, 30) and p2 = (60, 30), 0.4 x 40 = 16 px long.
+    for (int dv : {-7, -3, 0, 3, 7}) {
+        EXPECT_TRUE(is_colour(out, 20, 30 + dv, 255, 0, 0)) << dv;
+        EXPECT_TRUE(is_colour(out, 60, 30 + dv, 255, 0, 0)) << dv;
+    }
+    EXPECT_TRUE(is_colour(out, 20, 30 - 12, 128, 128, 128));  // no longer than that
+    EXPECT_TRUE(is_colour(out, 30, 30, 255, 0, 0));            // the thin line between the contacts
+    EXPECT_TRUE(is_colour(out, 30, 32, 128, 128, 128));        // and thin
+    EXPECT_TRUE(is_colour(out, 40, 30, 0, 255, 0));            // the centre
+    EXPECT_TRUE(is_colour(out, 41, 31, 0, 255, 0));
+    EXPECT_TRUE(is_colour(out, 5, 5, 128, 128, 128));          // the rest untouched
+    EXPECT_TRUE(is_colour(grey, 40, 30, 128, 128, 128));       // the input too
+}
+
+TEST(DrawGraspsIo, JawsArePerpendicularToAVerticalClosing) {
+    Grasp g = horizontal_grasp();
+    g.angle = 0.0;  // closes vertically
+    g.p1 = {40, 10};
+    g.p2 = {40, 50};
+    const cv::Mat out = draw_grasps(cv::Mat(60, 80, CV_8UC1, cv::Scalar(0)), {g});
+    ASSERT_EQ(out.type(), CV_8UC3);
+    EXPECT_TRUE(is_colour(out, 33, 10, 255, 0, 0));
+    EXPECT_TRUE(is_colour(out, 47, 50, 255, 0, 0));
+    EXPECT_TRUE(is_colour(out, 40, 30, 0, 255, 0));
+}
+
+TEST(DrawGraspsIo, OverlayPngReadsBackAsDrawn) {
+    TempDir dir;
+    const cv::Mat out = draw_grasps(cv::Mat(60, 80, CV_8UC3, cv::Scalar(128, 128, 128)), {horizontal_grasp()});
+    write_png(dir.path("overlay.png"), out);
+    const RgbImage back = read_rgb(dir.path("overlay.png"));
+    EXPECT_EQ(back.view().at(30, 40, 1), 255);
+    EXPECT_EQ(back.view().at(30, 40, 0), 0);
+    EXPECT_EQ(back.view().at(27, 20, 0), 255);
+    EXPECT_EQ(back.view().at(27, 20, 1), 0);
+    const std::string e = error_of([&] { write_png(dir.path("no/such/dir/overlay.png"), out); });
+    EXPECT_TRUE(starts_with(e, dir.path("no/such/dir/overlay.png") + ": cannot write")) << e;
+}
+
+TEST(DrawGraspsIo, DepthPictureIsBrightNearDarkFarAndBlackWithoutReading) {
+    DepthImage d;
+    d.data = cv::Mat(1, 3, CV_64FC1);
+    d.data.at<double>(0, 0) = 0.55;
+    d.data.at<double>(0, 1) = 0.6;
+    d.data.at<double>(0, 2) = 0.0;
+    const cv::Mat p = depth_picture(d);
+    ASSERT_EQ(p.type(), CV_8UC3);
+    const int near = p.at<cv::Vec3b>(0, 0)[0], far = p.at<cv::Vec3b>(0, 1)[0], none = p.at<cv::Vec3b>(0, 2)[0];
+    EXPECT_GT(near, far);
+    EXPECT_GT(far, 0);
+    EXPECT_EQ(none, 0);
+}
+
+}  // namespace
+}  // namespace graspfind
