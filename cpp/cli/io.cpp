@@ -26,7 +26,8 @@ using json = Json;
 
 std::string lower_extension(const std::string& path) {
     std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     return ext;
 }
 
@@ -67,14 +68,22 @@ cv::Mat imread_or_fail(const std::string& path, const char* expected) {
 
 std::string depth_name(int depth) {
     switch (depth) {
-        case CV_8U: return "8-bit";
-        case CV_8S: return "8-bit signed";
-        case CV_16U: return "16-bit";
-        case CV_16S: return "16-bit signed";
-        case CV_32S: return "32-bit integer";
-        case CV_32F: return "32-bit float";
-        case CV_64F: return "64-bit float";
-        default: return "unusual";
+        case CV_8U:
+            return "8-bit";
+        case CV_8S:
+            return "8-bit signed";
+        case CV_16U:
+            return "16-bit";
+        case CV_16S:
+            return "16-bit signed";
+        case CV_32S:
+            return "32-bit integer";
+        case CV_32F:
+            return "32-bit float";
+        case CV_64F:
+            return "64-bit float";
+        default:
+            return "unusual";
     }
 }
 
@@ -94,7 +103,7 @@ cv::Mat millimetres_to_metres(const cv::Mat& mm) {
 // The header is a Python dict literal: {'descr': '<f4', 'fortran_order': False, 'shape': (3, 4), }
 // padded with spaces and ended by '\n'. This reads exactly that grammar and nothing more.
 class NpyHeader {
-  public:
+public:
     NpyHeader(const std::string& text, const std::string& name) : s_(text), name_(name) {}
 
     void parse() {
@@ -143,7 +152,7 @@ class NpyHeader {
     bool fortran_order = false;
     std::vector<std::uint64_t> shape;
 
-  private:
+private:
     [[noreturn]] void bad(const std::string& what) const { fail(name_, "malformed .npy header: " + what); }
     char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
     void skip_space() {
@@ -316,8 +325,9 @@ DepthView DepthImage::view() const {
     if (data.empty()) return DepthView{};
     CV_Assert(data.isContinuous() && (data.type() == CV_32FC1 || data.type() == CV_64FC1));
     const auto elem = static_cast<std::ptrdiff_t>(data.elemSize());
-    return DepthView{data.data, data.rows, data.cols, static_cast<std::ptrdiff_t>(data.step[0]), elem,
-                     data.type() == CV_32FC1 ? DepthType::float32 : DepthType::float64};
+    return DepthView{data.data, data.rows,
+                     data.cols, static_cast<std::ptrdiff_t>(data.step[0]),
+                     elem,      data.type() == CV_32FC1 ? DepthType::float32 : DepthType::float64};
 }
 
 RgbView RgbImage::view() const {
@@ -389,7 +399,8 @@ DepthImage read_depth(const std::string& path) {
         in.read(buf, 6);
         head.assign(buf, static_cast<std::size_t>(in.gcount()));
     }
-    if (lower_extension(path) == ".npy" || head == std::string("\x93NUMPY", 6)) return parse_npy(read_bytes(path), path);
+    if (lower_extension(path) == ".npy" || head == std::string("\x93NUMPY", 6))
+        return parse_npy(read_bytes(path), path);
 
     const cv::Mat image = imread_or_fail(path, "16-bit PNG in millimetres, float TIFF/EXR in metres, or .npy");
     if (image.channels() != 1) {
@@ -398,12 +409,17 @@ DepthImage read_depth(const std::string& path) {
     }
     DepthImage out;
     switch (image.depth()) {
-        case CV_16U: out.data = millimetres_to_metres(image); break;
+        case CV_16U:
+            out.data = millimetres_to_metres(image);
+            break;
         case CV_32F:
-        case CV_64F: out.data = image.isContinuous() ? image : image.clone(); break;
+        case CV_64F:
+            out.data = image.isContinuous() ? image : image.clone();
+            break;
         default:
-            fail(path, depth_name(image.depth()) +
-                           " image cannot be depth (use a 16-bit PNG in millimetres, float TIFF/EXR in metres, or .npy)");
+            fail(path,
+                 depth_name(image.depth()) +
+                     " image cannot be depth (use a 16-bit PNG in millimetres, float TIFF/EXR in metres, or .npy)");
     }
     return out;
 }
@@ -413,10 +429,17 @@ RgbImage read_rgb(const std::string& path) {
     if (image.depth() != CV_8U) fail(path, depth_name(image.depth()) + " image, rgb must be 8 bits a channel");
     RgbImage out;
     switch (image.channels()) {
-        case 1: cv::cvtColor(image, out.data, cv::COLOR_GRAY2RGB); break;
-        case 3: cv::cvtColor(image, out.data, cv::COLOR_BGR2RGB); break;
-        case 4: cv::cvtColor(image, out.data, cv::COLOR_BGRA2RGB); break;
-        default: fail(path, std::to_string(image.channels()) + " channels, rgb must have 1, 3 or 4");
+        case 1:
+            cv::cvtColor(image, out.data, cv::COLOR_GRAY2RGB);
+            break;
+        case 3:
+            cv::cvtColor(image, out.data, cv::COLOR_BGR2RGB);
+            break;
+        case 4:
+            cv::cvtColor(image, out.data, cv::COLOR_BGRA2RGB);
+            break;
+        default:
+            fail(path, std::to_string(image.channels()) + " channels, rgb must have 1, 3 or 4");
     }
     return out;
 }
@@ -450,14 +473,14 @@ Config config_from_json(const json& j, const Config& base) {
     for (const auto& item : j.items()) {
         const std::string& key = item.key();
         const json& value = item.value();
-        const auto d = std::find_if(double_fields().begin(), double_fields().end(),
-                                    [&](const auto& f) { return key == f.first; });
+        const auto d =
+            std::find_if(double_fields().begin(), double_fields().end(), [&](const auto& f) { return key == f.first; });
         if (d != double_fields().end()) {
             c.*(d->second) = number_field(value, "config", key);
             continue;
         }
-        const auto i = std::find_if(int_fields().begin(), int_fields().end(),
-                                    [&](const auto& f) { return key == f.first; });
+        const auto i =
+            std::find_if(int_fields().begin(), int_fields().end(), [&](const auto& f) { return key == f.first; });
         if (i != int_fields().end()) {
             c.*(i->second) = integer_field(value, "config", key);
             continue;
@@ -467,8 +490,8 @@ Config config_from_json(const json& j, const Config& base) {
                 return value.is_string() && value.get<std::string>() == f.first;
             });
             if (t == object_tests().end()) {
-                throw std::invalid_argument("config: object_test must be \"automatic\", \"color\" or \"foreground\", got " +
-                                            short_dump(value));
+                throw std::invalid_argument(
+                    "config: object_test must be \"automatic\", \"color\" or \"foreground\", got " + short_dump(value));
             }
             c.object_test = t->second;
             continue;
@@ -535,7 +558,8 @@ json to_json(const Grasp& g) {
     if (g.width_m) j["width_m"] = *g.width_m;
     if (g.pose) {
         json rows = json::array();
-        for (int r = 0; r < 4; ++r) rows.push_back({(*g.pose)(r, 0), (*g.pose)(r, 1), (*g.pose)(r, 2), (*g.pose)(r, 3)});
+        for (int r = 0; r < 4; ++r)
+            rows.push_back({(*g.pose)(r, 0), (*g.pose)(r, 1), (*g.pose)(r, 2), (*g.pose)(r, 3)});
         j["pose"] = rows;
     }
     return j;
@@ -590,7 +614,8 @@ cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Grasp>& grasps) {
         const double half = std::max(3.5, 0.2 * g.width_px);
         const cv::Point2d p1(g.p1.x(), g.p1.y()), p2(g.p2.x(), g.p2.y());
         cv::line(out, fixed(p1), fixed(p2), red, 1, cv::LINE_8, shift);
-        for (const cv::Point2d& p : {p1, p2}) cv::line(out, fixed(p - half * n), fixed(p + half * n), red, 2, cv::LINE_8, shift);
+        for (const cv::Point2d& p : {p1, p2})
+            cv::line(out, fixed(p - half * n), fixed(p + half * n), red, 2, cv::LINE_8, shift);
     }
     for (const Grasp& g : grasps) {  // dots last, so no jaw covers a centre
         cv::circle(out, fixed({g.center.x(), g.center.y()}), 2 << shift, green, cv::FILLED, cv::LINE_8, shift);

@@ -29,7 +29,9 @@ std::string one_line(std::string text) {
     return text;
 }
 
-std::string shape(int rows, int cols) { return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")"; }
+std::string shape(int rows, int cols) {
+    return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+}
 
 struct Arguments {
     std::string depth_path;
@@ -70,7 +72,8 @@ int run(const Arguments& args, const CLI::App& app) {
     }
 
     const Config config = args.config_path.empty() ? Config{} : graspfind::read_config(args.config_path);
-    if (args.n_best < 1) throw std::invalid_argument("--n-best: must be at least 1, got " + std::to_string(args.n_best));
+    if (args.n_best < 1)
+        throw std::invalid_argument("--n-best: must be at least 1, got " + std::to_string(args.n_best));
 
     graspfind::check_inputs(depth.view(), rgb.view(), camera, config);
     const std::vector<graspfind::Grasp> grasps =
@@ -103,10 +106,11 @@ int run(const Arguments& args, const CLI::App& app) {
 int main(int argc, char** argv) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);  // errors are ours to report
 
-    CLI::App app{"Find parallel-jaw grasps in one depth image (and its RGB image), analytically.\n"
-                 "Depth: 16-bit PNG in millimetres, float32 TIFF/EXR in metres, or .npy (float32/float64 metres,\n"
-                 "uint16 millimetres). RGB: 8-bit PNG or JPEG of the same size. Prints the grasps as JSON.",
-                 "graspfind_cli"};
+    CLI::App app{
+        "Find parallel-jaw grasps in one depth image (and its RGB image), analytically.\n"
+        "Depth: 16-bit PNG in millimetres, float32 TIFF/EXR in metres, or .npy (float32/float64 metres,\n"
+        "uint16 millimetres). RGB: 8-bit PNG or JPEG of the same size. Prints the grasps as JSON.",
+        "graspfind_cli"};
     Arguments args;
     app.add_option("depth", args.depth_path, "depth image")->required();
     app.add_option("rgb", args.rgb_path, "RGB image of the same size (enables the colour object test)");

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 
 // A fresh directory per test, removed afterwards.
 class TempDir {
-  public:
+public:
     TempDir() {
         std::random_device rd;
         dir_ = fs::temp_directory_path() / ("graspfind_test_io_" + std::to_string(rd()) + std::to_string(rd()));
@@ -39,7 +39,7 @@ class TempDir {
         return path(name);
     }
 
-  private:
+private:
     fs::path dir_;
 };
 
@@ -53,7 +53,9 @@ std::string error_of(const std::function<void()>& f) {
     return "";
 }
 
-bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+bool starts_with(const std::string& s, const std::string& prefix) {
+    return s.rfind(prefix, 0) == 0;
+}
 
 // A .npy file's bytes as NumPy writes them: magic, version, header length, the dict literal
 // padded with spaces to a multiple of 64 bytes and ended by '\n', then the data.
@@ -75,9 +77,9 @@ std::string npy_from_dict(const std::string& dict, const std::string& data, int 
 
 std::string npy_bytes(const std::string& descr, bool fortran, const std::string& shape, const std::string& data,
                       int major = 1) {
-    return npy_from_dict("{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") +
-                             ", 'shape': " + shape + ", }",
-                         data, major);
+    return npy_from_dict(
+        "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") + ", 'shape': " + shape + ", }",
+        data, major);
 }
 
 template <typename T>
@@ -101,7 +103,9 @@ std::vector<T> grid(bool fortran, const std::function<T(int, int)>& value) {
     return v;
 }
 
-double metres(int r, int c) { return 0.5 + 0.01 * r + 0.001 * c + 1e-9; }
+double metres(int r, int c) {
+    return 0.5 + 0.01 * r + 0.001 * c + 1e-9;
+}
 
 void expect_metres(const DepthImage& d, int type) {
     ASSERT_EQ(d.rows(), 3);
@@ -110,7 +114,8 @@ void expect_metres(const DepthImage& d, int type) {
     const DepthView v = d.view();
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 4; ++c) {
-            const double expected = type == CV_32F ? static_cast<double>(static_cast<float>(metres(r, c))) : metres(r, c);
+            const double expected =
+                type == CV_32F ? static_cast<double>(static_cast<float>(metres(r, c))) : metres(r, c);
             EXPECT_EQ(v.at(r, c), expected) << r << ", " << c;
         }
     }
@@ -198,7 +203,8 @@ TEST(DepthIo, GarbageIsNotAnImage) {
 
 TEST(DepthIo, NpyIsRecognisedByItsMagicWhateverItsName) {
     TempDir dir;
-    const std::string path = dir.write("depth.bin", npy_bytes("<f8", false, "(3, 4)", raw(grid<double>(false, metres))));
+    const std::string path =
+        dir.write("depth.bin", npy_bytes("<f8", false, "(3, 4)", raw(grid<double>(false, metres))));
     expect_metres(read_depth(path), CV_64F);
 }
 
@@ -261,7 +267,9 @@ TEST(ReadNpy, Float64InFortranOrder) {
                   CV_64F);
 }
 
-std::uint16_t millimetres(int r, int c) { return static_cast<std::uint16_t>(r == 0 && c == 0 ? 0 : 500 + 10 * r + c); }
+std::uint16_t millimetres(int r, int c) {
+    return static_cast<std::uint16_t>(r == 0 && c == 0 ? 0 : 500 + 10 * r + c);
+}
 
 void expect_millimetres(const DepthImage& d) {
     ASSERT_EQ(d.rows(), 3);
@@ -272,8 +280,8 @@ void expect_millimetres(const DepthImage& d) {
 
 TEST(ReadNpy, Uint16IsMillimetresInCOrder) {
     TempDir dir;
-    expect_millimetres(
-        read_depth(dir.write("d.npy", npy_bytes("<u2", false, "(3, 4)", raw(grid<std::uint16_t>(false, millimetres))))));
+    expect_millimetres(read_depth(
+        dir.write("d.npy", npy_bytes("<u2", false, "(3, 4)", raw(grid<std::uint16_t>(false, millimetres))))));
 }
 
 TEST(ReadNpy, Uint16IsMillimetresInFortranOrder) {
@@ -413,7 +421,8 @@ TEST(CameraJson, NamesANonNumericField) {
 TEST(CameraJson, NamesAnUnknownKeyAndRejectsNonObjects) {
     EXPECT_EQ(error_of([] { camera_from_json(Json::parse(R"({"fx": 1, "fy": 1, "cx": 1, "cy": 1, "k1": 0})")); }),
               "camera: unknown key 'k1' (expected fx, fy, cx, cy)");
-    EXPECT_TRUE(starts_with(error_of([] { camera_from_json(Json::parse("[1, 2, 3, 4]")); }), "camera: expected an object"));
+    EXPECT_TRUE(
+        starts_with(error_of([] { camera_from_json(Json::parse("[1, 2, 3, 4]")); }), "camera: expected an object"));
 }
 
 TEST(CameraJson, ValidatesTheFocalLength) {
@@ -582,12 +591,12 @@ TEST(DrawGraspsIo, JawsAreRedAndTheCentreGreen) {
         EXPECT_TRUE(is_colour(out, 60, 30 + dv, 255, 0, 0)) << dv;
     }
     EXPECT_TRUE(is_colour(out, 20, 30 - 12, 128, 128, 128));  // no longer than that
-    EXPECT_TRUE(is_colour(out, 30, 30, 255, 0, 0));            // the thin line between the contacts
-    EXPECT_TRUE(is_colour(out, 30, 32, 128, 128, 128));        // and thin
-    EXPECT_TRUE(is_colour(out, 40, 30, 0, 255, 0));            // the centre
+    EXPECT_TRUE(is_colour(out, 30, 30, 255, 0, 0));           // the thin line between the contacts
+    EXPECT_TRUE(is_colour(out, 30, 32, 128, 128, 128));       // and thin
+    EXPECT_TRUE(is_colour(out, 40, 30, 0, 255, 0));           // the centre
     EXPECT_TRUE(is_colour(out, 41, 31, 0, 255, 0));
-    EXPECT_TRUE(is_colour(out, 5, 5, 128, 128, 128));          // the rest untouched
-    EXPECT_TRUE(is_colour(grey, 40, 30, 128, 128, 128));       // the input too
+    EXPECT_TRUE(is_colour(out, 5, 5, 128, 128, 128));     // the rest untouched
+    EXPECT_TRUE(is_colour(grey, 40, 30, 128, 128, 128));  // the input too
 }
 
 TEST(DrawGraspsIo, JawsArePerpendicularToAVerticalClosing) {
