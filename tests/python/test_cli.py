@@ -1,0 +1,333 @@
+"""graspfind_cli through subprocess: JSON output, the overlay file and exit status 2 on bad input.
+
+The scene is made here: a grey table 0.6 m away and two orange boxes 0.05 m tall and 40 px wide on
+a 200 x 160 image. Files are written with numpy alone (PNG and TIFF by hand), so no imaging
+package is needed.
+"""
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+import zlib
+
+import numpy as np
+import pytest
+
+
+def _find_cli():
+    path = os.environ.get("GRASPFIND_CLI") or shutil.which("graspfind_cli")
+    if path and os.path.isfile(path) and os.access(path, os.X_OK):
+        return path
+    return None
+
+
+CLI = _find_cli()
+if CLI is None:
+    pytest.skip(
+        "graspfind_cli not found: put it on PATH (pip install .) or set GRASPFIND_CLI to the built binary",
+        allow_module_level=True,
+    )
+
+ROWS, COLS = 160, 200
+TABLE_M, BOX_HEIGHT_M = 0.6, 0.05
+BOXES = [(40, 60, 40, 40), (120, 60, 40, 40)]  # u0, v0, width, height in pixels
+ORANGE, GREY = (255, 128, 0), (128, 128, 128)
+CAMERA = {"fx": 500.0, "fy": 500.0, "cx": (COLS - 1) / 2, "cy": (ROWS - 1) / 2}
+CAMERA_FLAGS = [f"--{k}={v}" for k, v in CAMERA.items()]
+
+
+def scene():
+    """Depth in millimetres (uint16) and RGB (uint8) of the table with two boxes."""
+    mm = np.full((ROWS, COLS), round(TABLE_M * 1000), np.uint16)
+    rgb = np.empty((ROWS, COLS, 3), np.uint8)
+    rgb[:] = GREY
+    for u0, v0, w, h in BOXES:
+        mm[v0 : v0 + h, u0 : u0 + w] = round((TABLE_M - BOX_HEIGHT_M) * 1000)
+        rgb[v0 : v0 + h, u0 : u0 + w] = ORANGE
+    return mm, rgb
+
+
+def on_a_box(u, v, margin=1.0):
+    return any(
+        u0 - margin <= u <= u0 + w - 1 + margin and v0 - margin <= v <= v0 + h - 1 + margin for u0, v0, w, h in BOXES
+    )
+
+
+# ---- files written by hand -------------------------------------------------------------------
+
+
+def _png_chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+
+def write_png(path, image):
+    """(H, W) uint16 or uint8 grey, or (H, W, 3) uint8 RGB, as an unfiltered PNG."""
+    image = np.asarray(image)
+    colour_type = 2 if image.ndim == 3 else 0
+    bits = 16 if image.dtype == np.uint16 else 8
+    rows = image.astype(">u2" if bits == 16 else np.uint8).reshape(image.shape[0], -1).view(np.uint8)
+    raw = b"".join(b"\x00" + row.tobytes() for row in rows)
+    ihdr = struct.pack(">IIBBBBB", image.shape[1], image.shape[0], bits, colour_type, 0, 0, 0)
+    png = b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", ihdr) + _png_chunk(b"IDAT", zlib.compress(raw))
+    path.write_bytes(png + _png_chunk(b"IEND", b""))
+    return path
+
+
+def png_size(path):
+    """(width, height) from a PNG's IHDR."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", data[16:24])
+
+
+def write_float_tiff(path, depth_m):
+    """(H, W) float32 metres as a baseline little-endian TIFF, one uncompressed strip."""
+    data = np.ascontiguousarray(depth_m, "<f4").tobytes()
+    h, w = depth_m.shape
+    entries = [  # tag, type (3 SHORT, 4 LONG), value
+        (256, 4, w),
+        (257, 4, h),
+        (258, 3, 32),  # bits per sample
+        (259, 3, 1),  # no compression
+        (262, 3, 1),  # black is zero
+        (273, 4, 0),  # strip offset, set below
+        (277, 3, 1),  # samples per pixel
+        (278, 4, h),  # rows per strip
+        (279, 4, len(data)),
+        (339, 3, 3),  # sample format: IEEE float
+    ]
+    ifd_size = 2 + 12 * len(entries) + 4
+    offset = 8 + ifd_size
+    ifd = struct.pack("<H", len(entries))
+    for tag, kind, value in entries:
+        value = offset if tag == 273 else value
+        packed = struct.pack("<HI", value, 0)[:4] if kind == 3 else struct.pack("<I", value)
+        ifd += struct.pack("<HHI", tag, kind, 1) + packed
+    ifd += struct.pack("<I", 0)
+    path.write_bytes(b"II*\x00" + struct.pack("<I", 8) + ifd + data)
+    return path
+
+
+# ---- running the CLI -------------------------------------------------------------------------
+
+
+def run(*args):
+    return subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=60)
+
+
+def grasps_of(*args):
+    result = run(*args)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    return json.loads(result.stdout)
+
+
+def expect_bad_input(*args, names):
+    result = run(*args)
+    assert result.returncode == 2, (result.returncode, result.stdout, result.stderr)
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert names in lines[0], lines[0]
+    assert result.stdout == ""
+    return lines[0]
+
+
+@pytest.fixture
+def files(tmp_path):
+    mm, rgb = scene()
+    return {
+        "png": write_png(tmp_path / "depth.png", mm),
+        "rgb": write_png(tmp_path / "rgb.png", rgb),
+        "npy": tmp_path / "depth.npy",
+        "dir": tmp_path,
+        "mm": mm,
+        "rgb_array": rgb,
+    }
+
+
+def check_grasps(out, n_best, metric):
+    grasps = out["grasps"]
+    assert 1 <= len(grasps) <= n_best
+    for g in grasps:
+        u, v = g["center"]
+        assert on_a_box(u, v), g
+        assert on_a_box(*g["p1"]) and on_a_box(*g["p2"]), g
+        assert 0.0 <= g["angle"] < np.pi
+        assert g["depth"] == pytest.approx(TABLE_M - BOX_HEIGHT_M)
+        assert g["width_px"] == pytest.approx(np.hypot(*np.subtract(g["p2"], g["p1"])))
+        assert ("pose" in g) == metric and ("width_m" in g) == metric
+        if metric:
+            assert np.asarray(g["pose"]).shape == (4, 4)
+            assert 0.0 < g["width_m"] < 0.1
+    if n_best >= 2:  # both boxes are found
+        assert {g["object_id"] for g in grasps} == {1, 2}
+    return grasps
+
+
+# ---- output ----------------------------------------------------------------------------------
+
+
+def test_help_exits_zero():
+    result = run("--help")
+    assert result.returncode == 0
+    assert "Usage" in result.stdout and "--n-best" in result.stdout
+
+
+def test_sixteen_bit_png_with_rgb_gives_grasps_on_the_boxes(files):
+    out = grasps_of(files["png"], files["rgb"], *CAMERA_FLAGS, "--n-best", 4)
+    assert (out["rows"], out["cols"]) == (ROWS, COLS)
+    assert out["camera"] == CAMERA
+    assert len(check_grasps(out, 4, metric=True)) == 4
+
+
+def test_default_n_best_is_six(files):
+    out = grasps_of(files["png"], files["rgb"])
+    assert out["n_best"] == 6
+    check_grasps(out, 6, metric=False)
+
+
+@pytest.mark.parametrize("dtype", ["float32", "float64", "uint16"])
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_npy_depth_without_rgb_uses_the_foreground(files, dtype, order):
+    depth = files["mm"] if dtype == "uint16" else (files["mm"] / 1000.0).astype(dtype)
+    np.save(files["npy"], np.asarray(depth, order=order))
+    check_grasps(grasps_of(files["npy"], "--n-best", 2), 2, metric=False)
+
+
+def test_float_tiff_depth_is_metres(files):
+    tiff = write_float_tiff(files["dir"] / "depth.tiff", files["mm"] / 1000.0)
+    from_tiff = grasps_of(tiff, files["rgb"], "--n-best", 3)["grasps"]
+    from_png = grasps_of(files["png"], files["rgb"], "--n-best", 3)["grasps"]
+    assert [g["center"] for g in from_tiff] == [g["center"] for g in from_png]
+    check_grasps({"grasps": from_tiff}, 3, metric=False)
+
+
+def test_camera_file_equals_camera_flags(files):
+    camera = files["dir"] / "camera.json"
+    camera.write_text(json.dumps(CAMERA))
+    assert grasps_of(files["png"], files["rgb"], "--camera", camera) == grasps_of(
+        files["png"], files["rgb"], *CAMERA_FLAGS
+    )
+
+
+def test_config_file_is_applied(files):
+    config = files["dir"] / "config.json"
+    config.write_text(json.dumps({"grasps_per_object": 1}))
+    grasps = grasps_of(files["png"], files["rgb"], "--config", config, "--n-best", 2)["grasps"]
+    assert sorted(g["object_id"] for g in grasps) == [1, 2]
+
+
+def test_json_option_writes_the_file(files):
+    out = files["dir"] / "grasps.json"
+    result = run(files["png"], files["rgb"], "--json", out)
+    assert result.returncode == 0, result.stderr
+    assert str(out) in result.stdout and len(result.stdout.splitlines()) == 1
+    check_grasps(json.loads(out.read_text()), 6, metric=False)
+
+
+@pytest.mark.parametrize("with_rgb", [True, False])
+def test_overlay_is_a_png_of_the_image_size(files, with_rgb):
+    overlay = files["dir"] / "overlay.png"
+    args = [files["png"], files["rgb"]] if with_rgb else [files["png"]]
+    grasps_of(*args, "--overlay", overlay)
+    assert png_size(overlay) == (COLS, ROWS)
+
+
+def test_matches_the_python_module(files):
+    gf = pytest.importorskip("graspfind_cpp")
+    depth = files["mm"] / 1000.0
+    camera = gf.Camera(fx=CAMERA["fx"], fy=CAMERA["fy"], cx=CAMERA["cx"], cy=CAMERA["cy"])
+    expected = gf.find_grasp(depth, files["rgb_array"], camera=camera, n_best=6)
+    got = grasps_of(files["png"], files["rgb"], *CAMERA_FLAGS, "--n-best", 6)["grasps"]
+    assert len(got) == len(expected)
+    for g, e in zip(got, expected):
+        assert g["center"] == pytest.approx(list(e.center), rel=1e-12)
+        assert g["angle"] == pytest.approx(e.angle, rel=1e-12)
+        assert g["width_px"] == pytest.approx(e.width_px, rel=1e-12)
+        assert g["score"] == pytest.approx(e.score, rel=1e-12)
+        assert g["support"] == e.support and g["object_id"] == e.object_id
+        assert g["width_m"] == pytest.approx(e.width_m, rel=1e-12)
+        np.testing.assert_allclose(np.asarray(g["pose"]), np.asarray(e.pose), rtol=1e-12, atol=1e-15)
+
+
+# ---- bad input: exit status 2 and one line naming the file or option ------------------------
+
+
+def test_missing_depth_file(files):
+    missing = files["dir"] / "nothere.png"
+    assert expect_bad_input(missing, names=str(missing)).endswith("no such file")
+
+
+def test_missing_rgb_file(files):
+    missing = files["dir"] / "nothere.png"
+    expect_bad_input(files["png"], missing, names=str(missing))
+
+
+def test_npy_of_the_wrong_dtype(files):
+    np.save(files["npy"], files["mm"].astype(np.int64))
+    line = expect_bad_input(files["npy"], names=str(files["npy"]))
+    assert "unsupported dtype '<i8'" in line
+
+
+def test_truncated_npy(files):
+    np.save(files["npy"], files["mm"] / 1000.0)
+    files["npy"].write_bytes(files["npy"].read_bytes()[:-10])
+    assert "needs" in expect_bad_input(files["npy"], names=str(files["npy"]))
+
+
+def test_three_dimensional_npy(files):
+    np.save(files["npy"], np.zeros((4, 5, 3), np.float32))
+    assert "not 2-D" in expect_bad_input(files["npy"], names=str(files["npy"]))
+
+
+def test_eight_bit_png_depth(files):
+    grey = write_png(files["dir"] / "grey.png", np.full((ROWS, COLS), 100, np.uint8))
+    assert "8-bit" in expect_bad_input(grey, names=str(grey))
+
+
+def test_not_an_image(files):
+    junk = files["dir"] / "junk.png"
+    junk.write_text("not a png")
+    expect_bad_input(junk, names=str(junk))
+
+
+def test_rgb_of_another_size(files):
+    small = write_png(files["dir"] / "small.png", files["rgb_array"][:80, :100])
+    line = expect_bad_input(files["png"], small, names=str(small))
+    assert "(80, 100)" in line and f"({ROWS}, {COLS})" in line
+
+
+def test_n_best_zero(files):
+    expect_bad_input(files["png"], "--n-best", 0, names="--n-best")
+
+
+def test_only_some_camera_flags(files):
+    assert "--cy" in expect_bad_input(files["png"], "--fx", 500, "--fy", 500, "--cx", 99.5, names="camera")
+
+
+def test_bad_camera_values(files):
+    expect_bad_input(files["png"], "--fx", -1, "--fy", 500, "--cx", 99.5, "--cy", 79.5, names="fx")
+
+
+def test_bad_camera_file(files):
+    camera = files["dir"] / "camera.json"
+    camera.write_text(json.dumps({"fx": 500, "fy": 500, "cx": 99.5}))
+    assert "cy is missing" in expect_bad_input(files["png"], "--camera", camera, names=str(camera))
+
+
+def test_unknown_config_key(files):
+    config = files["dir"] / "config.json"
+    config.write_text(json.dumps({"edge_treshold": 0.02}))
+    assert "edge_treshold" in expect_bad_input(files["png"], "--config", config, names=str(config))
+
+
+def test_camera_file_and_flags_together(files):
+    expect_bad_input(files["png"], "--camera", "c.json", "--fx", 500, names="--camera")
+
+
+def test_command_line_parse_errors():
+    expect_bad_input(names="depth")
+    expect_bad_input("a.png", "--n-best", "many", names="--n-best")
+    expect_bad_input("a.png", "--no-such-option", names="--no-such-option")
