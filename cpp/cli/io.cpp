@@ -3,9 +3,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -54,10 +58,36 @@ void require_file(const std::string& path) {
     if (!in) fail(path, "cannot be opened for reading");
 }
 
+// libpng prints its own "libpng error: ..." to stderr before OpenCV gives up on a corrupt file;
+// the error that matters is the one we throw, so stderr is muted while OpenCV decodes.
+class QuietStderr {
+public:
+    QuietStderr() {
+        std::fflush(stderr);
+        saved_ = dup(STDERR_FILENO);
+        const int null = open("/dev/null", O_WRONLY);
+        if (saved_ >= 0 && null >= 0) dup2(null, STDERR_FILENO);
+        if (null >= 0) close(null);
+    }
+    ~QuietStderr() {
+        std::fflush(stderr);
+        if (saved_ >= 0) {
+            dup2(saved_, STDERR_FILENO);
+            close(saved_);
+        }
+    }
+    QuietStderr(const QuietStderr&) = delete;
+    QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+    int saved_ = -1;
+};
+
 cv::Mat imread_or_fail(const std::string& path, const char* expected) {
     require_file(path);
     cv::Mat image;
     try {
+        const QuietStderr quiet;
         image = cv::imread(path, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception& e) {
         fail(path, std::string("cannot be decoded (") + e.err + ")");
@@ -636,9 +666,9 @@ void write_png(const std::string& path, const cv::Mat& rgb) {
     try {
         ok = cv::imwrite(path, bgr);
     } catch (const cv::Exception& e) {
-        fail(path, std::string("cannot write PNG (") + e.err + ")");
+        fail(path, std::string("cannot write the image (") + e.err + ")");
     }
-    if (!ok) fail(path, "cannot write PNG");
+    if (!ok) fail(path, "cannot write the image");
 }
 
 void write_text(const std::string& path, const std::string& text) {

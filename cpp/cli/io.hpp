@@ -79,7 +79,8 @@ cv::Mat depth_picture(const DepthImage& depth);
 // centre a green dot. Returns CV_8UC3, RGB.
 cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Grasp>& grasps);
 
-// Writes an RGB (or grey) 8-bit image as PNG; throws "PATH: cannot write" on failure.
+// Writes an RGB (or grey) 8-bit image, as PNG for a .png path (OpenCV picks the format by the
+// extension); throws "PATH: cannot write the image" on failure.
 void write_png(const std::string& path, const cv::Mat& rgb);
 
 // Writes text to a file; throws "PATH: cannot write" on failure.

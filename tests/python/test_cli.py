@@ -287,6 +287,12 @@ def test_eight_bit_png_depth(files):
     assert "8-bit" in expect_bad_input(grey, names=str(grey))
 
 
+def test_truncated_png(files):
+    data = files["png"].read_bytes()
+    files["png"].write_bytes(data[: len(data) // 2])
+    expect_bad_input(files["png"], names=str(files["png"]))  # libpng's own message stays quiet
+
+
 def test_not_an_image(files):
     junk = files["dir"] / "junk.png"
     junk.write_text("not a png")
