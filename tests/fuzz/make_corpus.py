@@ -1,0 +1,95 @@
+"""Writes the seed corpora in tests/fuzz/corpus/ (run once; the files are committed).
+
+fuzz_find_grasp's byte layout is described at the top of fuzz_find_grasp.cpp.
+"""
+
+import io
+import json
+import pathlib
+
+import numpy as np
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+def frame(rows, cols, flags, n_best=8, object_test=0, fx=150, fy=5, c=0x88, boxes=(), rgb_box=1):
+    """Header, then one depth byte per pixel (150: 0.9 m table, 100: 0.7 m box), then palette bytes."""
+    head = bytes([rows - 1, cols - 1, flags, n_best, object_test, fx, fy, c] + [0] * 8)
+    depth = np.full((rows, cols), 150, np.uint8)
+    colour = np.full((rows, cols), 3, np.uint8)  # grey table
+    for r0, r1, c0, c1, z in boxes:
+        depth[r0:r1, c0:c1] = z
+        colour[r0:r1, c0:c1] = rgb_box
+    return head + depth.tobytes() + (colour.tobytes() if flags & 2 else b"")
+
+
+def find_grasp_seeds():
+    box = [(10, 22, 8, 24, 100)]
+    two = [(4, 16, 4, 20, 100), (20, 30, 22, 40, 90)]
+    holes = [(10, 22, 8, 24, 100), (0, 3, 0, 3, 0), (14, 15, 14, 15, 255)]
+    return {
+        "box_f32": frame(32, 32, 0, boxes=box),
+        "box_f64_rgb_camera": frame(32, 32, 1 | 2 | 4, boxes=box),
+        "box_fortran_padded_reversed": frame(32, 32, 8 | 16 | 32, boxes=box),
+        "two_boxes_planar_rgb": frame(36, 48, 2 | 64, boxes=two, rgb_box=0),
+        "holes_camera_foreground": frame(32, 32, 4, object_test=2, boxes=holes),
+        "tiny_1x1": frame(1, 1, 0),
+        "bad_n_best": frame(8, 8, 0, n_best=0),
+        "raw_f32": bytes([15, 15, 128 | 4, 8, 0, 150, 5, 0x88] + [0] * 8)
+        + np.linspace(0.5, 1.0, 256, dtype="<f4").tobytes(),
+    }
+
+
+def npy(array, version=None):
+    out = io.BytesIO()
+    if version is None:
+        np.save(out, array)
+    else:
+        np.lib.format.write_array(out, array, version=version)
+    return out.getvalue()
+
+
+def npy_seeds():
+    ramp = np.linspace(0.5, 1.0, 48, dtype=np.float32).reshape(6, 8)
+    return {
+        "f4_c": npy(ramp),
+        "f8_fortran": npy(np.asfortranarray(ramp.astype(np.float64))),
+        "u2_mm": npy((ramp * 1000).astype(np.uint16)),
+        "f4_v2": npy(ramp, version=(2, 0)),
+        "f4_bigendian": npy(ramp.astype(">f4")),
+        "f4_3d": npy(ramp.reshape(2, 3, 8)),
+        "truncated": npy(ramp)[:-7],
+    }
+
+
+def json_seeds():
+    return {
+        "camera": json.dumps({"fx": 600.0, "fy": 600.0, "cx": 319.5, "cy": 239.5}),
+        "camera_missing_cy": json.dumps({"fx": 600.0, "fy": 600.0, "cx": 319.5}),
+        "camera_bad_fx": json.dumps({"fx": -1, "fy": "600", "cx": 0, "cy": 0}),
+        "config": json.dumps(
+            {
+                "edge_threshold": 0.02,
+                "max_opening_px": 80,
+                "grasps_per_object": 3,
+                "object_test": "foreground",
+                "object_hues": [[350, 10], [20, 40]],
+            }
+        ),
+        "config_unknown_key": json.dumps({"edge_treshold": 0.02}),
+        "config_bad_types": json.dumps({"min_object_area_px": 2.5, "object_hues": [[1, 2, 3]], "range_weight": None}),
+        "not_an_object": "[1, 2, 3]",
+    }
+
+
+def main():
+    targets = {"fuzz_find_grasp": find_grasp_seeds(), "fuzz_npy": npy_seeds(), "fuzz_json": json_seeds()}
+    for target, seeds in targets.items():
+        folder = HERE / "corpus" / target
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, data in seeds.items():
+            (folder / name).write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+if __name__ == "__main__":
+    main()
