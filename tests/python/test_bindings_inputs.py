@@ -1,0 +1,267 @@
+"""Odd and bad inputs across the Python boundary (issue 5).
+
+Huge and degenerate frames complete; every dtype the interface does not take is a ValueError that
+names the argument; read-only arrays, strided views, negative strides and Fortran order are read in
+place and give exactly what a C-contiguous copy gives.
+"""
+
+import math
+
+import graspfind_cpp as gf
+import numpy as np
+import pytest
+
+COLOURS = [(220, 30, 30), (240, 140, 20), (230, 220, 40)]  # red, orange, yellow: the report's objects
+
+
+def boxes_frame(h, w, seed=0, n_boxes=3, size=(20, 50)):
+    """A grey table at 0.9 m with coloured boxes 3-8 cm high on it, and a camera looking straight down."""
+    rng = np.random.default_rng(seed)
+    depth = np.full((h, w), 0.9, np.float32)
+    rgb = np.full((h, w, 3), 110, np.uint8)
+    for i in range(n_boxes):
+        bh = int(rng.integers(min(size[0], h - 1), min(size[1], h - 1) + 1))
+        bw = int(rng.integers(min(size[0], w - 1), min(size[1], w - 1) + 1))
+        r0, c0 = int(rng.integers(0, h - bh)), int(rng.integers(0, w - bw))
+        depth[r0 : r0 + bh, c0 : c0 + bw] = 0.9 - rng.uniform(0.03, 0.08)
+        rgb[r0 : r0 + bh, c0 : c0 + bw] = COLOURS[i % 3]
+    return depth, rgb, gf.Camera(fx=600.0, fy=600.0, cx=(w - 1) / 2, cy=(h - 1) / 2)
+
+
+def as_array(grasps):
+    return gf.grasps_to_array(grasps)
+
+
+def assert_same(a, b):
+    a, b = as_array(a), as_array(b)
+    assert a.shape == b.shape
+    np.testing.assert_array_equal(a, b)
+
+
+def assert_sane(grasps, depth):
+    h, w = depth.shape
+    for g in grasps:
+        u, v = g.center
+        assert 0 <= u <= w - 1 and 0 <= v <= h - 1
+        assert 0.0 <= g.angle < math.pi
+        assert math.isfinite(g.score) and g.width_px > 0
+        for pu, pv in (g.p1, g.p2):
+            assert 0 <= pu < w and 0 <= pv < h
+            z = float(depth[pv, pu])
+            assert math.isfinite(z) and z > 0
+
+
+# --- sizes -------------------------------------------------------------------------------------
+
+
+def test_a_3840x2160_frame_completes_with_sane_grasps():
+    depth, rgb, camera = boxes_frame(2160, 3840, seed=1, n_boxes=6, size=(30, 60))
+    grasps = gf.find_grasp(depth, rgb, camera=camera, n_best=6)
+    assert 1 <= len(grasps) <= 6
+    assert_sane(grasps, depth)
+    assert all(g.pose is not None and g.width_m is not None for g in grasps)
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 2), (1, 300), (300, 1), (2, 1), (2, 2), (2, 300), (300, 2)])
+@pytest.mark.parametrize("with_rgb", [False, True])
+def test_line_and_tiny_images_give_no_grasps_without_error(shape, with_rgb):
+    depth = np.linspace(0.5, 1.0, shape[0] * shape[1], dtype=np.float32).reshape(shape)
+    rgb = np.full(shape + (3,), 200, np.uint8) if with_rgb else None
+    camera = gf.Camera(fx=600.0, fy=600.0, cx=0.0, cy=0.0)
+    assert gf.find_grasp(depth, rgb) == []
+    assert gf.find_grasp(depth, rgb, camera=camera) == []
+    assert gf.find_candidates(depth, rgb) == []
+    assert gf.depth_gradient(depth).magnitude.shape == shape
+
+
+@pytest.mark.parametrize("fill", [0.0, np.nan, np.inf, -np.inf, -1.0])
+def test_frames_without_any_reading_give_no_grasps(fill):
+    depth = np.full((40, 50), fill, np.float64)
+    assert gf.find_grasp(depth, np.zeros((40, 50, 3), np.uint8)) == []
+    assert gf.find_grasp(depth, camera=gf.Camera(fx=500.0, fy=500.0, cx=25.0, cy=20.0)) == []
+
+
+# --- dtypes ------------------------------------------------------------------------------------
+
+BAD_DTYPES = [
+    "int8",
+    "int16",
+    "int32",
+    "int64",
+    "uint8",
+    "uint16",
+    "uint32",
+    "uint64",
+    "float16",
+    "complex64",
+    "complex128",
+    "bool",
+    ">f4",
+    ">f8",
+    "longdouble",
+]
+
+
+@pytest.mark.parametrize("dtype", BAD_DTYPES)
+def test_depth_of_an_unsupported_dtype_is_a_value_error_naming_depth(dtype):
+    depth = np.ones((16, 16), dtype=dtype)
+    for call in (gf.find_grasp, gf.find_candidates, gf.depth_gradient):
+        with pytest.raises(ValueError, match="depth"):
+            call(depth)
+
+
+def test_object_depth_is_a_value_error_naming_depth():
+    depth = np.empty((4, 4), dtype=object)
+    depth[:] = 1.0
+    with pytest.raises(ValueError, match="depth"):
+        gf.find_grasp(depth)
+
+
+@pytest.mark.parametrize("dtype", [d for d in BAD_DTYPES if d != "uint8"] + ["float32", "float64"])
+def test_rgb_of_an_unsupported_dtype_is_a_value_error_naming_rgb(dtype):
+    depth = np.full((16, 16), 0.9, np.float32)
+    rgb = np.ones((16, 16, 3), dtype=dtype)
+    for call in (gf.find_grasp, gf.find_candidates):
+        with pytest.raises(ValueError, match="rgb"):
+            call(depth, rgb)
+
+
+def test_object_rgb_is_a_value_error_naming_rgb():
+    rgb = np.empty((4, 4, 3), dtype=object)
+    rgb[:] = 1
+    with pytest.raises(ValueError, match="rgb"):
+        gf.find_grasp(np.ones((4, 4), np.float32), rgb)
+
+
+@pytest.mark.parametrize(
+    "depth",
+    [np.ones(16, np.float32), np.ones((2, 4, 4), np.float32), np.ones((), np.float32)],
+    ids=["1-D", "3-D", "0-D"],
+)
+def test_depth_of_the_wrong_rank_is_a_value_error_naming_depth(depth):
+    with pytest.raises(ValueError, match="depth"):
+        gf.find_grasp(depth)
+
+
+@pytest.mark.parametrize("shape", [(0, 5), (5, 0), (0, 0)])
+def test_empty_depth_is_a_value_error_naming_depth(shape):
+    with pytest.raises(ValueError, match="depth"):
+        gf.find_grasp(np.zeros(shape, np.float32))
+
+
+@pytest.mark.parametrize("shape", [(16, 17, 3), (17, 16, 3), (16, 16), (16, 16, 4), (16, 16, 1)])
+def test_rgb_of_another_shape_is_a_value_error_naming_rgb(shape):
+    with pytest.raises(ValueError, match="rgb"):
+        gf.find_grasp(np.ones((16, 16), np.float32), np.zeros(shape, np.uint8))
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf])
+def test_a_bad_focal_length_is_a_value_error_naming_it(bad):
+    with pytest.raises(ValueError, match="fx"):
+        gf.Camera(fx=bad, fy=500.0, cx=10.0, cy=10.0)
+
+
+@pytest.mark.parametrize("n_best", [0, -1, -(2**31)])
+def test_n_best_below_one_is_a_value_error_naming_it(n_best):
+    with pytest.raises(ValueError, match="n_best"):
+        gf.find_grasp(np.ones((16, 16), np.float32), n_best=n_best)
+
+
+@pytest.mark.parametrize("field", ["edge_threshold", "max_opening_px", "similarity_radius_px", "max_opening_m"])
+@pytest.mark.parametrize("bad", [math.nan, -1.0, math.inf])
+def test_a_bad_config_field_is_a_value_error_naming_it(field, bad):
+    config = gf.Config()
+    setattr(config, field, bad)
+    with pytest.raises(ValueError, match=field):
+        gf.find_grasp(np.ones((16, 16), np.float32), config=config)
+
+
+# --- memory layouts ----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def scene():
+    depth, rgb, camera = boxes_frame(240, 320, seed=3, n_boxes=4, size=(20, 45))
+    reference = {
+        "plain": gf.find_grasp(depth, None, n_best=8),
+        "rgb_camera": gf.find_grasp(depth, rgb, camera=camera, n_best=8),
+    }
+    assert len(reference["plain"]) > 0 and len(reference["rgb_camera"]) > 0, "the scene must have grasps"
+    return depth, rgb, camera, reference
+
+
+def read_only(a):
+    a = a.copy()
+    a.setflags(write=False)
+    return a
+
+
+def strided_view(a, step):
+    """A view of `a` with the given element steps into a bigger (zero-filled elsewhere) array."""
+    big = np.zeros((a.shape[0] * step[0], a.shape[1] * step[1]) + a.shape[2:], a.dtype)
+    big[:: step[0], :: step[1]] = a
+    view = big[:: step[0], :: step[1]]
+    assert not view.flags.c_contiguous
+    return view
+
+
+def reversed_view(a, axis):
+    """A view with a negative stride along `axis` that holds exactly `a`."""
+    flipped = np.flip(a, axis).copy()
+    view = np.flip(flipped, axis)
+    assert view.strides[axis] < 0
+    return view
+
+
+LAYOUTS = {
+    "read_only": read_only,
+    "fortran": np.asfortranarray,
+    "step_2_1": lambda a: strided_view(a, (2, 1)),
+    "step_1_3": lambda a: strided_view(a, (1, 3)),
+    "step_3_2": lambda a: strided_view(a, (3, 2)),
+    "rows_reversed": lambda a: reversed_view(a, 0),
+    "cols_reversed": lambda a: reversed_view(a, 1),
+    "both_reversed": lambda a: reversed_view(reversed_view(a, 0), 1),
+    "read_only_fortran_reversed": lambda a: read_only(np.asfortranarray(a))[::-1][::-1],
+}
+
+
+@pytest.mark.parametrize("layout", list(LAYOUTS))
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_depth_in_any_layout_gives_exactly_the_c_contiguous_result(scene, layout, dtype):
+    depth, rgb, camera, reference = scene
+    depth = depth.astype(dtype)
+    view = LAYOUTS[layout](depth)
+    np.testing.assert_array_equal(view, depth)
+    c_copy = np.ascontiguousarray(view)
+    assert_same(gf.find_grasp(view, None, n_best=8), gf.find_grasp(c_copy, None, n_best=8))
+    assert_same(gf.find_grasp(view, rgb, camera=camera, n_best=8), gf.find_grasp(c_copy, rgb, camera=camera, n_best=8))
+    if dtype == np.float32:
+        assert_same(gf.find_grasp(view, None, n_best=8), reference["plain"])
+
+
+@pytest.mark.parametrize("layout", list(LAYOUTS) + ["planar"])
+def test_rgb_in_any_layout_gives_exactly_the_c_contiguous_result(scene, layout):
+    depth, rgb, camera, reference = scene
+    if layout == "planar":  # (3, H, W) channel planes seen as (H, W, 3)
+        view = np.ascontiguousarray(rgb.transpose(2, 0, 1)).transpose(1, 2, 0)
+    else:
+        view = LAYOUTS[layout](rgb)
+    np.testing.assert_array_equal(view, rgb)
+    assert_same(gf.find_grasp(depth, view, camera=camera, n_best=8), reference["rgb_camera"])
+
+
+def test_a_depth_view_into_a_bigger_frame_reads_only_the_view(scene):
+    depth, rgb, camera, _ = scene
+    big = np.full((depth.shape[0] + 20, depth.shape[1] + 30), np.nan, depth.dtype)
+    big[10:-10, 15:-15] = depth
+    view = big[10:-10, 15:-15]
+    assert_same(gf.find_grasp(view, rgb, camera=camera), gf.find_grasp(depth.copy(), rgb, camera=camera))
+
+
+def test_inputs_are_not_modified(scene):
+    depth, rgb, camera, _ = scene
+    d, c = depth.copy(), rgb.copy()
+    gf.find_grasp(d, c, camera=camera)
+    np.testing.assert_array_equal(d, depth)
+    np.testing.assert_array_equal(c, rgb)
