@@ -1,6 +1,7 @@
 add_library(graspfind_core STATIC
   src/types.cpp
   src/gradient.cpp
+  src/geometry.cpp
   src/objects.cpp
   src/search.cpp
   src/spatial_hash.cpp

@@ -1,5 +1,6 @@
 #include "graspfind/pipeline.hpp"
 
+#include "graspfind/geometry.hpp"
 #include "graspfind/gradient.hpp"
 #include "graspfind/objects.hpp"
 #include "graspfind/score.hpp"
@@ -17,27 +18,6 @@ namespace {
 
 std::string shape(int rows, int cols) {
     return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
-}
-
-// The point seen at pixel (u, v), if its depth is valid and the pixel inside the image.
-std::optional<Eigen::Vector3d> point_at(const DepthView& depth, const Camera& camera, int u, int v) {
-    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return std::nullopt;
-    const double z = depth.at(v, u);
-    if (!valid_depth(z)) return std::nullopt;
-    return camera.backproject(u, v, z);
-}
-
-// Unit normal of the surface at (u, v) pointing towards the camera, from the points
-// `reach` pixels away on either side.
-std::optional<Eigen::Vector3d> surface_normal(const DepthView& depth, const Camera& camera, int u, int v) {
-    constexpr int reach = 2;
-    const auto left = point_at(depth, camera, u - reach, v), right = point_at(depth, camera, u + reach, v);
-    const auto up = point_at(depth, camera, u, v - reach), down = point_at(depth, camera, u, v + reach);
-    if (!left || !right || !up || !down) return std::nullopt;
-    Eigen::Vector3d n = (*right - *left).cross(*down - *up);
-    if (!(n.norm() > 0.0)) return std::nullopt;
-    n.normalize();
-    return n;  // (x right) x (y down) = z forward: flip below so it faces the camera
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "graspfind/search.hpp"
 
+#include "graspfind/geometry.hpp"
 #include "graspfind/pipeline.hpp"
 
 #include <algorithm>
@@ -102,19 +103,55 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
         }
         return true;
     };
+    // With a camera, the checks below run in the plane of the surface beside p1 (through its
+    // normal a few pixels inward): under perspective the image of a square is no square, and
+    // the report's image-angle tests would reject the far side of every tilted box. Without a
+    // camera, or where that plane is not found, they run in the image, as in the report.
+    struct Plane {
+        Eigen::Vector3d normal, point;
+    };
+    auto surface_beside = [&](int r, int c, double n1u, double n1v) -> std::optional<Plane> {
+        if (!camera) return std::nullopt;
+        constexpr double kInsetPx = 4.0;
+        const int au = static_cast<int>(std::lround(c - n1u * kInsetPx));
+        const int av = static_cast<int>(std::lround(r - n1v * kInsetPx));
+        const auto normal = surface_normal(depth, *camera, au, av);
+        const auto point = point_at(depth, *camera, au, av);
+        if (!normal || !point) return std::nullopt;
+        return Plane{*normal, *point};
+    };
+    // The unit direction from pixel a to pixel b, in the plane or in the image.
+    auto direction = [&](const std::optional<Plane>& plane, const Eigen::Vector2d& a,
+                         const Eigen::Vector2d& b) -> std::optional<Eigen::Vector3d> {
+        if (!plane) return Eigen::Vector3d(b.x() - a.x(), b.y() - a.y(), 0.0).normalized();
+        const auto pa = ray_plane(*camera, a, plane->normal, plane->point);
+        const auto pb = ray_plane(*camera, b, plane->normal, plane->point);
+        if (!pa || !pb || !((*pb - *pa).norm() > 0.0)) return std::nullopt;
+        return Eigen::Vector3d((*pb - *pa).normalized());
+    };
+    const double cone_sine = std::sin(cone);
     for (int r = 1; r + 1 < rows; ++r) {
         const float* mag_row = gradient.magnitude.ptr<float>(r);
         for (int c = 1; c + 1 < cols; ++c) {
             if (!(mag_row[c] >= threshold)) continue;
             double n1u, n1v;
             if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
-            // Walk inward (-n1), one pixel of the dominant axis per step: no pixel twice.
-            const double dominant = std::max(std::abs(n1u), std::abs(n1v));
-            const double su = -n1u / dominant, sv = -n1v / dominant;
-            const double step_px = 1.0 / dominant;
             const double z1 = depth.at(r, c);
             const Limits limits = limits_at(z1, camera, config);
             if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2)) continue;
+            // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
+            // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
+            const Eigen::Vector2d p1(c, r), inward(-n1u, -n1v), tangent1(-n1v, n1u);
+            const std::optional<Plane> plane = surface_beside(r, c, n1u, n1v);
+            Eigen::Vector2d walk = inward;
+            if (plane) {
+                if (const auto d = perpendicular_in_plane(*camera, p1, tangent1, inward, plane->normal, plane->point)) {
+                    walk = *d;
+                }
+            }
+            const double dominant = std::max(std::abs(walk.x()), std::abs(walk.y()));
+            const double su = walk.x() / dominant, sv = walk.y() / dominant;
+            const double step_px = 1.0 / dominant;
             const int max_steps = static_cast<int>(limits.max_px / step_px);
 
             // Start only on the near side of the step: if the first inward pixel is itself an
@@ -153,13 +190,20 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
                 // where the depth changes, at (u, v), expecting it opposite to p1's (a diagonal
                 // walk can step over the one-pixel outer band of a step edge).
                 double n2u, n2v;
-                if (!normal_at(v, u, -n1u, n1v, n2u, n2v)) break;
-                if (angle_between(n2u, n2v, -n1u, -n1v) > config.antipodal_tolerance) break;
+                if (!normal_at(v, u, -n1u, n1v, n2u, n2v) || n2u * n1u + n2v * n1v >= 0.0) break;
                 const double du = last_u - c, dv = last_v - r;
                 const double width = std::hypot(du, dv);
                 if (width < limits.min_px || width > limits.max_px || width <= 0.0) break;
-                const double eu = du / width, ev = dv / width;
-                if (angle_between(n1u, n1v, -eu, -ev) > cone || angle_between(n2u, n2v, eu, ev) > cone) break;
+                // Antipodal: the two edges parallel within antipodal_tolerance. Friction: the
+                // closing line within the cone around each contact normal, i.e. at most
+                // sin(cone) along either edge.
+                const Eigen::Vector2d q(u, v), p2(last_u, last_v);
+                const auto edge1 = direction(plane, p1, p1 + tangent1);
+                const auto edge2 = direction(plane, q, q + Eigen::Vector2d(-n2v, n2u));
+                const auto closing = direction(plane, p1, p2);
+                if (!edge1 || !edge2 || !closing) break;
+                if (std::acos(std::min(1.0, std::abs(edge1->dot(*edge2)))) > config.antipodal_tolerance) break;
+                if (std::abs(closing->dot(*edge1)) > cone_sine || std::abs(closing->dot(*edge2)) > cone_sine) break;
                 if (!on_straight_edge(v, u, n2u, n2v, limits.contact_px / 2)) break;
 
                 Candidate cand;
