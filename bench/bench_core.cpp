@@ -237,8 +237,17 @@ std::string cpu_model() {
     return "unknown";
 }
 
+//! The 1-minute load average: other work on the machine makes every figure noisier.
+double load_average() {
+    std::ifstream in("/proc/loadavg");
+    double load = std::nan("");
+    in >> load;
+    return load;
+}
+
 json machine() {
     return {{"cpu", cpu_model()},
+            {"load_average_1min", load_average()},
             {"logical_cores", std::thread::hardware_concurrency()},
             {"build_type", GRASPFIND_BENCH_BUILD_TYPE},
 #ifdef NDEBUG
@@ -410,8 +419,10 @@ json bench_scoring(std::size_t max_n, double brute_force_budget_s, int runs) {
         for (std::size_t n = 1000; n <= max_n; n *= 10) {
             const auto candidates = clustered_candidates(n, setting.per_group, face_px, 4.0 * face_px, 42);
             std::vector<gf::Score> hash_scores, brute_scores;
-            const int k = n >= 1000000 ? std::max(1, runs / 5) : runs;
-            const Timing hash = time_it(1, k, [&] { hash_scores = gf::score_candidates(candidates, similarity); });
+            // The large sets take seconds a call: fewer runs, no warm-up at 10^6.
+            const int k = n >= 100000 ? std::min(runs, 3) : runs;
+            const Timing hash =
+                time_it(n >= 1000000 ? 0 : 1, k, [&] { hash_scores = gf::score_candidates(candidates, similarity); });
             json row = {{"n", n},
                         {"mean_neighbours_in_radius", mean_neighbours(candidates, similarity.radius_px)},
                         {"mean_support", mean_support(hash_scores)},
@@ -519,17 +530,9 @@ void print_timing_row(const std::string& name, const json& t, double whole_ms) {
                 t["worst_ms"].get<double>(), 100.0 * t["median_ms"].get<double>() / whole_ms);
 }
 
-void print_report(const json& r) {
-    const json& m = r["machine"];
-    std::printf("graspfind_bench\n  cpu: %s, %u logical cores; build: %s (assertions %s), %s, OpenCV %s; %s\n\n",
-                m["cpu"].get<std::string>().c_str(), m["logical_cores"].get<unsigned>(),
-                m["build_type"].get<std::string>().c_str(), m["assertions"].get<bool>() ? "on" : "off",
-                m["compiler"].get<std::string>().c_str(), m["opencv"].get<std::string>().c_str(),
-                m["threads"].get<std::string>().c_str());
-
-    const json& f = r["frame"];
+void print_frame(const char* title, const json& f) {
     const double whole = f["find_grasp"]["median_ms"].get<double>();
-    std::printf("1. Frame: %s (%dx%d), %zu candidates on %d objects, radius %.1f px, %.1f neighbours in radius\n",
+    std::printf("%s: %s (%dx%d), %zu candidates on %d objects, radius %.1f px, %.1f neighbours in radius\n", title,
                 f["source"].get<std::string>().c_str(), f["cols"].get<int>(), f["rows"].get<int>(),
                 f["candidates"].get<std::size_t>(), f["objects"].get<int>(), f["similarity_radius_px"].get<double>(),
                 f["mean_neighbours_in_radius"].get<double>());
@@ -540,6 +543,20 @@ void print_report(const json& r) {
     print_timing_row("copy of the depth image", f["copy"], whole);
     std::printf("  find_grasp / Sobel = %.1f, find_grasp / copy = %.1f\n\n", f["find_grasp_over_sobel"].get<double>(),
                 f["find_grasp_over_copy"].get<double>());
+}
+
+void print_report(const json& r) {
+    const json& m = r["machine"];
+    std::printf(
+        "graspfind_bench\n  cpu: %s, %u logical cores, load average %.2f; build: %s (assertions %s), %s, OpenCV %s; "
+        "%s\n\n",
+        m["cpu"].get<std::string>().c_str(), m["logical_cores"].get<unsigned>(), m["load_average_1min"].get<double>(),
+        m["build_type"].get<std::string>().c_str(), m["assertions"].get<bool>() ? "on" : "off",
+        m["compiler"].get<std::string>().c_str(), m["opencv"].get<std::string>().c_str(),
+        m["threads"].get<std::string>().c_str());
+
+    print_frame("1. Frame", r["frame"]);
+    if (r.contains("large_frame")) print_frame("1b. Large frame", r["large_frame"]);
 
     if (r.contains("scoring")) {
         const json& s = r["scoring"];
@@ -637,7 +654,10 @@ int main(int argc, char** argv) {
         report["frame"] = bench_frame(frame, warmup, runs, n_best);
         if (!frame_only) {
             report["scoring"] = bench_scoring(max_candidates, brute_force_budget_s, runs);
-            if (!quick) report["memory"] = bench_memory({{640, 480}, {3840, 2160}});
+            if (!quick) {
+                report["large_frame"] = bench_frame(synthetic_frame(3840, 2160), 1, std::min(runs, 5), n_best);
+                report["memory"] = bench_memory({{640, 480}, {3840, 2160}});
+            }
         }
         print_report(report);
         if (!json_path.empty()) {
