@@ -612,7 +612,7 @@ int main(int argc, char** argv) {
     CLI::App app{"graspfind_bench: per-stage times, scoring growth and peak memory of find_grasp"};
     std::string depth_path, rgb_path, json_path, memory_child_size;
     std::optional<double> fx, fy, cx, cy;
-    int runs = 21, warmup = 3, n_best = 6;
+    int runs = 21, warmup = 3, n_best = 6, opencv_threads = 0;
     std::size_t max_candidates = 1000000;
     double brute_force_budget_s = 60.0;
     bool frame_only = false, quick = false;
@@ -627,6 +627,8 @@ int main(int argc, char** argv) {
     app.add_option("--warmup", warmup, "untimed runs before each figure")->check(CLI::NonNegativeNumber);
     app.add_option("--max-candidates", max_candidates, "largest scoring set (powers of ten from 1000)");
     app.add_option("--brute-force-budget", brute_force_budget_s, "skip a brute-force size estimated above this, s");
+    app.add_option("--opencv-threads", opencv_threads,
+                   "cv::setNumThreads: 0 single thread (default), -1 OpenCV's default, as the Python module runs");
     app.add_flag("--frame-only", frame_only, "only the frame figures (no scoring growth, no memory)");
     app.add_flag("--quick", quick, "5 runs, scoring up to 10^4, no memory: a smoke run");
     app.add_option("--json", json_path, "also write the figures as JSON to this file");
@@ -638,7 +640,7 @@ int main(int argc, char** argv) {
             const auto x = memory_child_size.find('x');
             return memory_child(std::stoi(memory_child_size.substr(0, x)), std::stoi(memory_child_size.substr(x + 1)));
         }
-        cv::setNumThreads(0);
+        if (opencv_threads >= 0) cv::setNumThreads(opencv_threads);
         if (quick) {
             runs = std::min(runs, 5);
             warmup = std::min(warmup, 1);
@@ -651,6 +653,10 @@ int main(int argc, char** argv) {
         if (cy) frame.camera.cy = *cy;
 
         json report = {{"machine", machine()}};
+        report["machine"]["threads"] = opencv_threads == 0 ? "single (cv::setNumThreads(0))"
+                                       : opencv_threads < 0
+                                           ? "OpenCV default (" + std::to_string(cv::getNumThreads()) + " threads)"
+                                           : std::to_string(opencv_threads) + " OpenCV threads";
         report["frame"] = bench_frame(frame, warmup, runs, n_best);
         if (!frame_only) {
             report["scoring"] = bench_scoring(max_candidates, brute_force_budget_s, runs);

@@ -149,6 +149,7 @@ def cpp_reference(binary, frame, repeats, tmp):
     np.save(rgb_path, np.ascontiguousarray(frame.rgb, dtype=np.uint8))
     k = frame.intrinsics
     cmd = [binary, "--depth", str(depth_path), "--rgb", str(rgb_path), "--frame-only", "--repeats", str(repeats)]
+    cmd += ["--opencv-threads", "-1"]  # as graspfind_cpp runs: OpenCV's default threads
     for flag, value in (("--fx", k.fx), ("--fy", k.fy), ("--cx", k.cx), ("--cy", k.cy)):
         cmd += [flag, repr(float(value))]
     done = subprocess.run([*cmd, "--json", str(out)], capture_output=True, text=True)
@@ -202,6 +203,9 @@ def print_report(report, out=None):
             print(f"  {stage:<34} {t['median_ms']:10.3f} {t['worst_ms']:10.3f} {share:8.1f}%", file=out)
         cpp = s.get("cpp")
         if cpp:
+            print(f"  C++ reference: {cpp['machine']['build_type']} build, {cpp['machine']['threads']}", file=out)
+            if s.get("warning"):
+                print(f"  WARNING: {s['warning']}", file=out)
             rows = [
                 ("C++ find_grasp (graspfind_bench)", cpp["find_grasp"]),
                 ("C++ cv::Sobel x, CV_32F, 3x3", cpp["sobel_x_3x3"]),
@@ -239,6 +243,11 @@ def run(repeats=21, quick=False, bench_binary=None, with_cpp=True):
                 s["python_overhead_pct"] = 100.0 * (py_ms / cpp_ms - 1.0)
                 s["find_grasp_over_sobel"] = py_ms / s["cpp"]["sobel_x_3x3"]["median_ms"]
                 s["find_grasp_over_copy"] = py_ms / s["cpp"]["copy"]["median_ms"]
+                if s["cpp"]["candidates"] != s["candidates"]:
+                    s["warning"] = (
+                        f"graspfind_bench finds {s['cpp']['candidates']} candidates, graspfind_cpp {s['candidates']}: "
+                        "the binary and the installed module were built from different cores (pip install . again)"
+                    )
     else:
         report["cpp_skipped"] = "not asked for (--no-cpp)"
     for s in report["scenes"]:
