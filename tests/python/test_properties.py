@@ -170,25 +170,37 @@ def test_a_mirrored_frame_gives_the_mirrored_candidates(frame, axis):
     assert contact_pairs(flipped) == expected
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="core: centre depth/object label read at lround(centre) is not mirror-symmetric at half pixels; "
-    "with a camera the scores (even supports) of mirrored frames differ. Reported in issue 5.",
-)
 @SETTINGS
 @given(frames(), st.sampled_from([0, 1]))
-def test_a_mirrored_frame_gives_grasps_of_the_same_quality(frame, axis):
-    depth, rgb, camera = frame
-    original = gf.find_grasp(depth, rgb, camera=camera, n_best=6)
-    flipped = gf.find_grasp(*mirrored(depth, rgb, camera, axis), n_best=6)
+def test_a_mirrored_frame_without_a_camera_gives_grasps_of_the_same_quality(frame, axis):
+    # Without a camera only: the core reads a candidate's depth at the centre pixel rounded with
+    # lround (half away from zero). A centre at a half pixel (x + 0.5) rounds to x + 1, its mirror
+    # image to the mirror of x, so the two frames sample different pixels (found: centre
+    # (30, 31.5) read 0.39303 m, mirrored 0.39322 m). With a camera that depth sets the
+    # similarity radius in pixels (median depth), and the scores, even the supports, of mirrored
+    # frames differ: test_mirrored_scores_with_a_camera below, reported in issue 5.
+    depth, rgb, _ = frame
+    original = gf.find_grasp(depth, rgb, n_best=6)
+    flipped = gf.find_grasp(*mirrored(depth, rgb, None, axis), n_best=6)
     assert len(flipped) == len(original)
-    # Not exact by construction: the core reads a candidate's depth (and object label) at the
-    # centre pixel rounded with lround, half away from zero. A centre at a half pixel (x + 0.5)
-    # rounds to x + 1, its mirror image to the mirror of x, so the two frames sample different
-    # pixels (found here: centre (30, 31.5) read 0.39303 m, mirrored 0.39322 m). With a camera
-    # that depth sets the similarity radius in pixels (median depth), which moves the ranges
-    # term by ~1e-3. The contact pairs themselves mirror exactly (the test above).
-    np.testing.assert_allclose(sorted(g.score for g in flipped), sorted(g.score for g in original), rtol=0, atol=0.02)
+    np.testing.assert_allclose(sorted(g.score for g in flipped), sorted(g.score for g in original), atol=1e-9)
+
+
+@pytest.mark.xfail(strict=True, reason="core: centre depth read at lround(centre) is not mirror-symmetric (issue 5)")
+def test_mirrored_scores_with_a_camera():
+    # Three 5 cm boxes on a noisy table at 0.4 m (seed 182 of this generator shows the asymmetry:
+    # scores 2.017964 and, flipped up-down, 2.017989).
+    rng = np.random.default_rng(182)
+    depth = (0.4 + rng.normal(0.0, 0.002, (64, 64))).astype(np.float32)
+    for _ in range(3):
+        bh, bw = (int(x) for x in rng.integers(9, 30, 2))
+        r0, c0 = (int(x) for x in rng.integers(0, 64 - 30, 2))
+        depth[r0 : r0 + bh, c0 : c0 + bw] -= 0.05
+    camera = gf.Camera(fx=600.0, fy=600.0, cx=31.5, cy=31.5)
+    original = gf.find_grasp(depth, None, camera=camera)
+    flipped = gf.find_grasp(*mirrored(depth, None, camera, 0))
+    assert len(original) > 0
+    assert sorted(g.score for g in flipped) == pytest.approx(sorted(g.score for g in original), abs=1e-9)
 
 
 @pytest.mark.parametrize("axis", [0, 1])
