@@ -216,16 +216,40 @@ def print_report(report, out=None):
                 print(f"  {label:<34} {t['median_ms']:10.3f} {t['worst_ms']:10.3f} {share:8.1f}%", file=out)
             print(
                 f"  Python-call overhead {s['python_overhead_pct']:+.1f}% "
-                f"(Python find_grasp / C++ find_grasp - 1); "
+                f"(Python find_grasp / C++ find_grasp - 1, median of {s['overhead_rounds']} alternating rounds); "
                 f"find_grasp / Sobel = {s['find_grasp_over_sobel']:.1f}, / copy = {s['find_grasp_over_copy']:.1f}",
                 file=out,
             )
 
 
-def run(repeats=21, quick=False, bench_binary=None, with_cpp=True):
+def compare_with_cpp(s, binary, repeats, rounds, tmp):
+    """The Python-call overhead, robust to a machine whose load changes: `rounds` alternations of
+    Python's find_grasp timing and graspfind_bench's on the same frame, the median of the ratios."""
+    frame, camera = s["_frame"], s["_frame"].intrinsics.to_camera()
+    ratios, cpp_runs = [], []
+    for _ in range(rounds):
+        py = time_call(lambda: gf.find_grasp(frame.depth, frame.rgb, camera), repeats)
+        cpp = cpp_reference(binary, frame, repeats, tmp)
+        ratios.append(py["median_ms"] / cpp["find_grasp"]["median_ms"])
+        cpp_runs.append((ratios[-1], cpp))
+    cpp_runs.sort(key=lambda rc: rc[0])
+    s["cpp"] = cpp_runs[len(cpp_runs) // 2][1]  # the round whose ratio is the median
+    s["overhead_rounds"] = rounds
+    s["python_overhead_pct"] = 100.0 * (statistics.median(ratios) - 1.0)
+    py_ms = s["stages"]["find_grasp"]["median_ms"]
+    s["find_grasp_over_sobel"] = py_ms / s["cpp"]["sobel_x_3x3"]["median_ms"]
+    s["find_grasp_over_copy"] = py_ms / s["cpp"]["copy"]["median_ms"]
+    if s["cpp"]["candidates"] != s["candidates"]:
+        s["warning"] = (
+            f"graspfind_bench finds {s['cpp']['candidates']} candidates, graspfind_cpp {s['candidates']}: "
+            "the binary and the installed module were built from different cores (pip install . again)"
+        )
+
+
+def run(repeats=21, quick=False, bench_binary=None, with_cpp=True, rounds=3):
     """Checks and times every scene; returns the report as a dict."""
     if quick:
-        repeats = min(repeats, 3)
+        repeats, rounds = min(repeats, 3), 1
     report = {"machine": machine(), "repeats": repeats, "quick": quick, "scenes": []}
     for name, frame in render_scenes(quick):
         report["scenes"].append(bench_frame(name, frame, repeats))
@@ -238,16 +262,7 @@ def run(repeats=21, quick=False, bench_binary=None, with_cpp=True):
             for s in report["scenes"]:
                 if binary is None:
                     break
-                s["cpp"] = cpp_reference(binary, s["_frame"], repeats, tmp)
-                py_ms, cpp_ms = s["stages"]["find_grasp"]["median_ms"], s["cpp"]["find_grasp"]["median_ms"]
-                s["python_overhead_pct"] = 100.0 * (py_ms / cpp_ms - 1.0)
-                s["find_grasp_over_sobel"] = py_ms / s["cpp"]["sobel_x_3x3"]["median_ms"]
-                s["find_grasp_over_copy"] = py_ms / s["cpp"]["copy"]["median_ms"]
-                if s["cpp"]["candidates"] != s["candidates"]:
-                    s["warning"] = (
-                        f"graspfind_bench finds {s['cpp']['candidates']} candidates, graspfind_cpp {s['candidates']}: "
-                        "the binary and the installed module were built from different cores (pip install . again)"
-                    )
+                compare_with_cpp(s, binary, repeats, rounds, tmp)
     else:
         report["cpp_skipped"] = "not asked for (--no-cpp)"
     for s in report["scenes"]:
@@ -261,11 +276,14 @@ def main(argv=None):
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_SIZE[0]}x{QUICK_SIZE[1]} frames, 3 repeats")
     parser.add_argument("--bench-binary", metavar="PATH", help="graspfind_bench (default: $GRASPFIND_BENCH, or build)")
+    parser.add_argument("--rounds", type=int, default=3, help="alternations of Python and C++ find_grasp timing")
     parser.add_argument("--no-cpp", action="store_true", help="skip the C++ reference")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats: must be at least 1, got {args.repeats}")
-    report = run(args.repeats, args.quick, args.bench_binary, not args.no_cpp)
+    if args.rounds < 1:
+        parser.error(f"--rounds: must be at least 1, got {args.rounds}")
+    report = run(args.repeats, args.quick, args.bench_binary, not args.no_cpp, args.rounds)
     print_report(report)
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
