@@ -58,7 +58,8 @@ void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera) {
     if (!p1 || !p2) return;  // the search only emits contacts on valid depth
     grasp.width_m = (*p2 - *p1).norm();
 
-    const Eigen::Vector3d origin = camera.backproject(grasp.center.x(), grasp.center.y(), grasp.depth);
+    // The midpoint of the contacts in 3-D: under perspective the image midpoint is not its image.
+    const Eigen::Vector3d origin = (*p1 + *p2) / 2.0;
     const int u = static_cast<int>(std::lround(grasp.center.x())), v = static_cast<int>(std::lround(grasp.center.y()));
     Eigen::Vector3d approach = origin.normalized();  // the viewing ray, if no normal
     if (const auto n = surface_normal(depth, camera, u, v)) {

@@ -23,7 +23,7 @@ void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optiona
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best = 6);
 
-// The grasp's pose in the camera frame: origin at the centre pixel backprojected at its depth,
+// The grasp's pose in the camera frame: origin at the 3-D midpoint of the two contacts,
 // z the approach direction (into the surface along its normal, estimated from the depths
 // around the centre; the viewing ray where they are missing), x the closing direction p1 -> p2
 // made orthogonal to z, y = z x x. Also sets width_m, the 3-D distance between the contacts.

@@ -109,8 +109,8 @@ struct Config {
     double min_value = 0.15;                //!< HSV value in [0, 1] of an object's colour
     double foreground_min_height_m = 0.01;  //!< in front of the supporting plane, metres of depth
     // score
-    double similarity_radius_m = 0.03;        //!< centres closer than this are similar
-    double similarity_radius_px = 28.0;       //!< without a camera
+    double similarity_radius_m = 0.05;        //!< centres closer than this are similar
+    double similarity_radius_px = 46.0;       //!< without a camera
     double similarity_angle_tolerance = 0.2;  //!< rad, angles compared mod pi
     double similarity_width_tolerance_m = 0.01;
     double similarity_width_tolerance_px = 9.0;  //!< without a camera

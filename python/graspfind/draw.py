@@ -1,0 +1,74 @@
+"""Overlay pictures like the report's figures, in numpy alone: the jaws as red lines, the
+centre as a green dot, and a PNG writer (zlib), so the pure-Python side needs no imaging library."""
+
+from __future__ import annotations
+
+import math
+import struct
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+RED = (255, 0, 0)
+GREEN = (0, 200, 0)
+JAW_LENGTH = 0.4  # of the grasp's width
+
+
+def _line(img: np.ndarray, a, b, color, thickness: int = 1) -> None:
+    n = int(max(abs(b[0] - a[0]), abs(b[1] - a[1]))) + 1
+    us = np.rint(np.linspace(a[0], b[0], n)).astype(int)
+    vs = np.rint(np.linspace(a[1], b[1], n)).astype(int)
+    r = thickness // 2
+    for du in range(-r, r + 1):
+        for dv in range(-r, r + 1):
+            u, v = us + du, vs + dv
+            keep = (u >= 0) & (v >= 0) & (u < img.shape[1]) & (v < img.shape[0])
+            img[v[keep], u[keep]] = color
+
+
+def _dot(img: np.ndarray, center, radius: int, color) -> None:
+    vv, uu = np.ogrid[: img.shape[0], : img.shape[1]]
+    img[(uu - center[0]) ** 2 + (vv - center[1]) ** 2 <= radius**2] = color
+
+
+def depth_picture(depth: np.ndarray) -> np.ndarray:
+    """A grey picture of a depth image (near bright), for overlays without RGB."""
+    d = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(d) & (d > 0)
+    out = np.zeros(d.shape + (3,), np.uint8)
+    if valid.any():
+        lo, hi = np.percentile(d[valid], [1, 99])
+        grey = np.clip((hi - d) / max(hi - lo, 1e-9), 0, 1) * 200 + 30
+        out[valid] = grey[valid, None].astype(np.uint8)
+    return out
+
+
+def draw_grasps(image: np.ndarray, grasps) -> np.ndarray:
+    """A copy of `image` (H, W, 3 uint8) with each grasp's jaws (red) through its contacts,
+    perpendicular to the closing direction, a thin line between them and its centre (green)."""
+    img = np.array(image, dtype=np.uint8, copy=True)
+    for g in grasps:
+        close = np.array([math.sin(g.angle), -math.cos(g.angle)])  # pixels, v down
+        jaw = np.array([close[1], -close[0]]) * JAW_LENGTH * g.width_px / 2
+        for p in (np.asarray(g.p1, float), np.asarray(g.p2, float)):
+            _line(img, p - jaw, p + jaw, RED, thickness=2)
+        _line(img, g.p1, g.p2, RED, thickness=1)
+        _dot(img, g.center, 3, GREEN)
+    return img
+
+
+def write_png(path, rgb: np.ndarray) -> None:
+    """Write an (H, W, 3) uint8 image as an 8-bit RGB PNG."""
+    rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"rgb: expected an (H, W, 3) array, got shape {rgb.shape}")
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[row].tobytes() for row in range(h))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+    png += chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+    Path(path).write_bytes(png)

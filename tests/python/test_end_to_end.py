@@ -1,0 +1,69 @@
+"""find_grasp on pybullet-rendered UR5 frames, against the true grasps of the simulation."""
+
+import numpy as np
+import pytest
+
+gf = pytest.importorskip("graspfind_cpp")
+from graspfind.evaluate import correct_per_object, matches, world_pose  # noqa: E402
+from graspfind.sim import Scene, true_grasps  # noqa: E402
+
+QHIGH_SEEDS = range(20)
+# At 30 degrees of tilt the near sides of a block are creases, not depth steps, and the centres
+# of the grasps found across them lean towards the camera by up to ~1 cm: 1 or 2 scenes in 10
+# miss a block or land just past the tolerance. Known and open (issue 3); strict, so a fix shows.
+TILT30_GAP = pytest.mark.xfail(reason="qtilt30: grasp centres lean ~1 cm towards the camera", strict=True)
+OTHER_VIEWS = ["qlow", "qhigher", "qtilt15", pytest.param("qtilt30", marks=TILT30_GAP)]
+OTHER_SEEDS = range(10)
+
+
+def detect(q, seed):
+    with Scene(seed=seed) as scene:
+        frame = scene.render(q)
+    grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=6)
+    truth = true_grasps(frame.objects, frame.intrinsics, frame.camera_pose_world)
+    return frame, grasps, truth
+
+
+@pytest.mark.parametrize("seed", QHIGH_SEEDS)
+def test_qhigh_every_block_has_two_correct_grasps_in_the_top_six(seed):
+    _, grasps, truth = detect("qhigh", seed)
+    assert len(grasps) == 6
+    results = correct_per_object(grasps, truth)
+    assert all(r.correct >= 2 for r in results), results
+
+
+@pytest.mark.parametrize("q", OTHER_VIEWS)
+def test_other_views_every_block_has_a_correct_grasp_with_the_same_config(q):
+    failures = []
+    for seed in OTHER_SEEDS:
+        _, grasps, truth = detect(q, seed)
+        results = correct_per_object(grasps, truth)
+        if not all(r.correct >= 1 for r in results):
+            failures.append((seed, results))
+    assert not failures, failures
+
+
+@pytest.mark.parametrize("q", ["qhigh", "qtilt15", pytest.param("qtilt30", marks=TILT30_GAP)])
+def test_world_pose_of_a_correct_grasp_is_on_the_blocks_vertical_and_approaches_downwards(q):
+    for seed in range(5):
+        frame, grasps, truth = detect(q, seed)
+        for obj, true_obj in zip(frame.objects, truth):
+            top = obj.top_center_world()
+            for g in grasps:
+                if not any(matches(g, t) for t in true_obj.grasps):
+                    continue
+                pose = world_pose(g, frame.camera_pose_world)
+                offset = pose[:3, 3] - top
+                assert np.hypot(offset[0], offset[1]) < 0.01, (seed, obj.name, offset)
+                assert pose[2, 2] < -0.9, "the approach axis (z) points down into the table"
+                closing = pose[:3, 0]
+                assert abs(closing[2]) < 0.1, "the jaws close horizontally"
+
+
+def test_report_failure_does_not_happen_no_block_is_left_with_strange_grasps():
+    # The report: "very good grasps for one or two of them, while the grasps for the third
+    # block seem to be a bit strange". Every grasp returned at qhigh must be correct for a block.
+    for seed in range(5):
+        _, grasps, truth = detect("qhigh", seed)
+        for g in grasps:
+            assert any(matches(g, t) for obj in truth for t in obj.grasps), (seed, g)
