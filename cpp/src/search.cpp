@@ -43,10 +43,17 @@ struct Limits {
     double contact_px;
 };
 
-Limits limits_at(double z, const std::optional<Camera>& camera, const Config& config) {
-    if (!camera) return {config.max_opening_px, config.min_width_px, config.contact_length_px};
-    const double px_per_m = camera->fx / z;
-    return {config.max_opening_m * px_per_m, config.min_width_m * px_per_m, config.contact_length_m * px_per_m};
+Limits limits_at(double z, const std::optional<Camera>& camera, const Config& config, double diagonal_px) {
+    Limits l{config.max_opening_px, config.min_width_px, config.contact_length_px};
+    if (camera) {
+        const double px_per_m = camera->fx / z;
+        l = {config.max_opening_m * px_per_m, config.min_width_m * px_per_m, config.contact_length_m * px_per_m};
+    }
+    // No walk leaves the image: a tiny depth must not make a length overflow an int.
+    l.max_px = std::min(l.max_px, diagonal_px);
+    l.min_px = std::min(l.min_px, diagonal_px);
+    l.contact_px = std::min(l.contact_px, diagonal_px);
+    return l;
 }
 
 }  // namespace
@@ -64,6 +71,7 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
     const int rows = depth.rows, cols = depth.cols;
     const float threshold = static_cast<float>(config.edge_threshold);
     const double cone = std::atan(config.friction_coef);
+    const double diagonal_px = std::hypot(rows, cols);
     std::vector<Candidate> out;
     // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
     // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
@@ -137,7 +145,7 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
             double n1u, n1v;
             if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
             const double z1 = depth.at(r, c);
-            const Limits limits = limits_at(z1, camera, config);
+            const Limits limits = limits_at(z1, camera, config, diagonal_px);
             if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2)) continue;
             // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
             // image normal, or with a camera along the surface's 3-D perpendicular to the edge.

@@ -174,3 +174,12 @@ TEST(FindCandidates, ANarrowFrictionConeKeepsOnlyPairsAlongTheBoxAxes) {
         EXPECT_TRUE(angle_mod_pi_distance(c.angle, 0.0) < 0.02 || angle_mod_pi_distance(c.angle, M_PI / 2) < 0.02);
     }
 }
+
+TEST(FindCandidates, TinyDepthsWithACameraStayInsideTheImage) {
+    // 1e-30 m makes the maximum opening 1e30 pixels: lengths are capped at the image's diagonal.
+    Scene s = one_box();
+    for (float& z : s.depth) z *= 1e-30f;
+    for (const Candidate& c : find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s), Config{})) {
+        EXPECT_LE(c.width_px, std::hypot(s.rows, s.cols));
+    }
+}
