@@ -58,17 +58,24 @@ def draw_grasps(image: np.ndarray, grasps) -> np.ndarray:
     return img
 
 
-def write_png(path, rgb: np.ndarray) -> None:
-    """Write an (H, W, 3) uint8 image as an 8-bit RGB PNG."""
-    rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
-    if rgb.ndim != 3 or rgb.shape[2] != 3:
-        raise ValueError(f"rgb: expected an (H, W, 3) array, got shape {rgb.shape}")
-    h, w, _ = rgb.shape
-    raw = b"".join(b"\x00" + rgb[row].tobytes() for row in range(h))
+def write_png(path, image: np.ndarray) -> Path:
+    """Write (H, W, 3) uint8 RGB, or (H, W) uint8 or uint16 grey (16-bit: depth in mm), as a PNG."""
+    image = np.asarray(image)
+    if not (
+        (image.ndim == 3 and image.shape[2] == 3 and image.dtype == np.uint8)
+        or (image.ndim == 2 and image.dtype in (np.uint8, np.uint16))
+    ):
+        raise ValueError(f"image: expected (H, W, 3) uint8 or (H, W) uint8/uint16, got {image.shape} {image.dtype}")
+    colour_type = 2 if image.ndim == 3 else 0
+    bits = 16 if image.dtype == np.uint16 else 8
+    rows = image.astype(">u2" if bits == 16 else np.uint8).reshape(image.shape[0], -1).view(np.uint8)
+    raw = b"".join(b"\x00" + row.tobytes() for row in rows)
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-    png += chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
-    Path(path).write_bytes(png)
+    header = struct.pack(">IIBBBBB", image.shape[1], image.shape[0], bits, colour_type, 0, 0, 0)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+    path = Path(path)
+    path.write_bytes(png)
+    return path

@@ -10,10 +10,11 @@ import os
 import shutil
 import struct
 import subprocess
-import zlib
 
 import numpy as np
 import pytest
+
+from graspfind.draw import write_png
 
 
 def _find_cli():
@@ -56,23 +57,6 @@ def on_a_box(u, v, margin=1.0):
 
 
 # ---- files written by hand -------------------------------------------------------------------
-
-
-def _png_chunk(kind, data):
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-
-def write_png(path, image):
-    """(H, W) uint16 or uint8 grey, or (H, W, 3) uint8 RGB, as an unfiltered PNG."""
-    image = np.asarray(image)
-    colour_type = 2 if image.ndim == 3 else 0
-    bits = 16 if image.dtype == np.uint16 else 8
-    rows = image.astype(">u2" if bits == 16 else np.uint8).reshape(image.shape[0], -1).view(np.uint8)
-    raw = b"".join(b"\x00" + row.tobytes() for row in rows)
-    ihdr = struct.pack(">IIBBBBB", image.shape[1], image.shape[0], bits, colour_type, 0, 0, 0)
-    png = b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", ihdr) + _png_chunk(b"IDAT", zlib.compress(raw))
-    path.write_bytes(png + _png_chunk(b"IEND", b""))
-    return path
 
 
 def png_size(path):
