@@ -1,5 +1,11 @@
 """python -m graspfind demo: render the UR5's qhigh frame, find the grasps, write the overlay
-picture and the JSON, and print the grasps with their world positions."""
+picture and the JSON, and print the grasps with their world positions.
+
+python -m graspfind evaluate: physical trials in pybullet over a seeded set of scenes (top-1
+success, top-N success, per-object coverage, with 95% Wilson intervals).
+
+python -m graspfind tune: search the Config with Optuna for the most trial successes on training
+scenes, report it on validation scenes against the defaults and save the Config JSON."""
 
 from __future__ import annotations
 
@@ -65,6 +71,69 @@ def demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(total, desc):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, unit="scene", leave=False)
+
+
+def evaluate(args: argparse.Namespace) -> int:
+    from .trials import evaluate_scenes, figures_table, plot_figures, scene_specs
+    from .tune import read_config
+
+    config = read_config(args.config) if args.config else None
+    specs = scene_specs(args.scenes, args.seed)
+    with _progress(len(specs), "trials") as progress:
+        records, by_group = evaluate_scenes(specs, config, args.n_best, args.q, progress)
+    print(
+        f"physical trials: {len(specs)} scenes from seed {args.seed} at {args.q}, top {args.n_best} grasps, "
+        f"config {args.config or 'defaults'}"
+    )
+    print(figures_table(by_group, args.n_best))
+    if args.json:
+        document = {
+            "command": "evaluate",
+            "seed": args.seed,
+            "q": args.q,
+            "n_best": args.n_best,
+            "config": args.config,
+            "figures": by_group["all"],
+            "figures_by_kind": {k: v for k, v in by_group.items() if k != "all"},
+            "scenes": records,
+        }
+        Path(args.json).write_text(json.dumps(document, indent=1))
+        print(f"wrote {args.json}")
+    if args.plot:
+        plot_figures(by_group, args.n_best, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def tune(args: argparse.Namespace) -> int:
+    from .trials import scene_specs
+    from .tune import report_table, tune, with_params, write_config
+
+    train = scene_specs(args.train_scenes, args.train_seed)
+    val = scene_specs(args.val_scenes, args.val_seed)
+    if {s.seed for s in train} & {s.seed for s in val}:
+        raise SystemExit("tune: the training and validation scenes overlap; give different --train-seed and --val-seed")
+    from tqdm import tqdm
+
+    with tqdm(total=args.trials, desc="optuna", file=sys.stderr, unit="trial", leave=False) as progress:
+        report = tune(train, val, args.trials, args.seed, args.n_best, args.q, progress)
+    print(
+        f"tuning: {args.trials} Optuna trials (TPE, seed {args.seed}) on {len(train)} training scenes "
+        f"(set seed {args.train_seed}), validated on {len(val)} (set seed {args.val_seed}), top {args.n_best}"
+    )
+    print(report_table(report))
+    write_config(with_params(report["adopted"]), args.out)
+    print(f"wrote {args.out}")
+    if args.report:
+        Path(args.report).write_text(json.dumps(report, indent=1))
+        print(f"wrote {args.report}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m graspfind", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -74,6 +143,29 @@ def main(argv=None) -> int:
     d.add_argument("--n-best", type=int, default=6)
     d.add_argument("--out", default="out", help="folder for grasps.json and overlay.png")
     d.set_defaults(run=demo)
+
+    e = commands.add_parser("evaluate", help="physical trials in pybullet over a seeded set of scenes")
+    e.add_argument("--scenes", type=int, default=40, help="how many scenes (kinds cycle: ur5, mixed, many, depth_only)")
+    e.add_argument("--seed", type=int, default=0, help="seed of the scene set")
+    e.add_argument("--n-best", type=int, default=6, help="grasps tried per scene")
+    e.add_argument("--q", default="qhigh", help="named configuration the frame is rendered at")
+    e.add_argument("--config", help="Config JSON (as graspfind_cli --config reads); default: gf.Config()")
+    e.add_argument("--json", help="write the figures and every trial's record here")
+    e.add_argument("--plot", help="write a bar chart of the figures here (PNG)")
+    e.set_defaults(run=evaluate)
+
+    t = commands.add_parser("tune", help="search the Config with Optuna for the most trial successes")
+    t.add_argument("--trials", type=int, default=40, help="Optuna trials (the first is the defaults)")
+    t.add_argument("--train-scenes", type=int, default=8, help="training scenes (evaluate's set at --train-seed)")
+    t.add_argument("--val-scenes", type=int, default=8, help="validation scenes (evaluate's set at --val-seed)")
+    t.add_argument("--train-seed", type=int, default=0)
+    t.add_argument("--val-seed", type=int, default=1)
+    t.add_argument("--seed", type=int, default=0, help="the TPE sampler's seed")
+    t.add_argument("--n-best", type=int, default=6, help="grasps tried per scene")
+    t.add_argument("--q", default="qhigh", help="named configuration the frames are rendered at")
+    t.add_argument("--out", default="best.json", help="the adopted Config as JSON (graspfind_cli --config reads it)")
+    t.add_argument("--report", help="write the whole tuning report (figures, every trial) here as JSON")
+    t.set_defaults(run=tune)
     args = parser.parse_args(argv)
     return args.run(args)
 

@@ -359,3 +359,259 @@ def block_grasp_pose(obj, axis=0, offset_m=(0.0, 0.0), yaw_offset_rad=0.0):
     T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
     T[:3, 3] = obj.top_center_world() + np.array([offset_m[0], offset_m[1], 0.0])
     return T
+
+
+# --- evaluation over a seeded set of scenes ---------------------------------------------------
+#
+# graspfind.sim builds boxes only (no cylinders), so the set varies the boxes instead: the UR5's
+# three 5 cm cubes, mixed box sizes, more blocks, and colours outside the report's hues (found
+# without RGB, by the foreground test).
+
+SCENE_KINDS = ("ur5", "mixed", "many", "depth_only")
+DEPTH_ONLY_COLORS = (("blue", (0.1, 0.3, 0.9)), ("green", (0.1, 0.7, 0.2)), ("purple", (0.5, 0.1, 0.7)))
+REPORT_COLORS = ("orange", "red", "yellow")
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """One scene of the set: Scene(seed, sizes, colors); use_rgb=False calls find_grasp on depth alone."""
+
+    index: int
+    kind: str
+    seed: int
+    sizes: tuple
+    colors: tuple
+    use_rgb: bool = True
+
+
+def _random_boxes(rng, n, low_m=0.03, high_m=0.08, low_h_m=0.03, high_h_m=0.06):
+    return tuple(
+        (float(rng.uniform(low_m, high_m)), float(rng.uniform(low_m, high_m)), float(rng.uniform(low_h_m, high_h_m)))
+        for _ in range(n)
+    )
+
+
+def scene_spec(index, seed=0):
+    """The index-th scene of the set that starts at `seed`; kinds cycle through SCENE_KINDS."""
+    kind = SCENE_KINDS[index % len(SCENE_KINDS)]
+    scene_seed = seed * 1000 + index
+    rng = np.random.default_rng([seed, index])
+    if kind == "ur5":
+        return SceneSpec(index, kind, scene_seed, ((0.05, 0.05, 0.05),) * 3, REPORT_COLORS)
+    if kind == "mixed":
+        n = int(rng.integers(2, 5))
+        colors = tuple(REPORT_COLORS[int(i)] for i in rng.integers(0, 3, n))
+        return SceneSpec(index, kind, scene_seed, _random_boxes(rng, n), colors)
+    if kind == "many":
+        return SceneSpec(index, kind, scene_seed, ((0.04, 0.04, 0.04),) * 5, REPORT_COLORS)
+    return SceneSpec(index, kind, scene_seed, _random_boxes(rng, 3), DEPTH_ONLY_COLORS, use_rgb=False)
+
+
+def scene_specs(n_scenes, seed=0, start=0):
+    return [scene_spec(i, seed) for i in range(start, start + n_scenes)]
+
+
+def render_scene(spec, q="qhigh"):
+    """The spec's Frame at q. A spec whose boxes cannot all be placed loses its last box."""
+    from .sim import Scene
+
+    sizes, colors = list(spec.sizes), list(spec.colors)
+    while True:
+        try:
+            with Scene(seed=spec.seed, n_blocks=len(sizes), sizes=sizes, colors=colors) as scene:
+                return scene.render(q)
+        except ValueError:
+            if len(sizes) == 1:
+                raise
+            sizes.pop()
+
+
+class SceneTrials:
+    """A rendered scene, its trial world and a cache of trial outcomes by grasp pose.
+
+    The cache is exact: a trial's outcome depends only on the scene and the pose (deterministic
+    physics), so a pose tried once never runs again; tuning leans on this.
+    """
+
+    def __init__(self, spec, q="qhigh"):
+        self.spec, self.q = spec, q
+        self.frame = render_scene(spec, q)
+        self.world = TrialWorld(self.frame.objects, self.frame.table_top_z_m)
+        self.object_ids = {obj.body_id for obj in self.frame.objects}
+        self._cache = {}
+
+    def close(self):
+        self.world.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self.close()
+
+    def target_body_id(self, grasp):
+        """The object under the grasp's centre pixel (the render's segmentation), or None."""
+        seg = self.frame.segmentation
+        u, v = (int(round(c)) for c in grasp.center)
+        if 0 <= v < seg.shape[0] and 0 <= u < seg.shape[1] and int(seg[v, u]) in self.object_ids:
+            return int(seg[v, u])
+        return None
+
+    def trial(self, pose_world):
+        key = np.round(np.asarray(pose_world, dtype=float), 9).tobytes()
+        if key not in self._cache:
+            self._cache[key] = self.world.run(pose_world)
+        return self._cache[key]
+
+    def run(self, config=None, n_best=6):
+        """find_grasp on the frame with `config`, a trial for each grasp; the scene's record (a dict)."""
+        import graspfind_cpp as gf
+
+        from .evaluate import world_pose
+
+        frame = self.frame
+        kwargs = {} if config is None else {"config": config}
+        grasps = gf.find_grasp(
+            frame.depth,
+            frame.rgb if self.spec.use_rgb else None,
+            camera=frame.intrinsics.to_camera(),
+            n_best=n_best,
+            **kwargs,
+        )
+        trials = []
+        for rank, grasp in enumerate(grasps):
+            pose = world_pose(grasp, frame.camera_pose_world)
+            result = self.trial(pose)
+            trials.append(
+                {
+                    "rank": rank,
+                    "center": [float(c) for c in grasp.center],
+                    "angle": float(grasp.angle),
+                    "width_m": float(grasp.width_m),
+                    "score": float(grasp.score),
+                    "object_id": int(grasp.object_id),
+                    "target_body_id": self.target_body_id(grasp),
+                    "pose_world": pose.tolist(),
+                    "success": result.success,
+                    "lifted_body_id": result.lifted_body_id,
+                    "lifted_m": result.lifted_m,
+                    "held": result.held,
+                    "insertion_m": result.insertion_m,
+                    "opening_m": result.opening_m,
+                }
+            )
+        return {
+            "index": self.spec.index,
+            "kind": self.spec.kind,
+            "seed": self.spec.seed,
+            "use_rgb": self.spec.use_rgb,
+            "objects": [
+                {
+                    "body_id": obj.body_id,
+                    "name": obj.name,
+                    "color": obj.color_name,
+                    "size_m": list(obj.size_m),
+                    "position_m": list(obj.position_m),
+                    "yaw_rad": obj.yaw_rad,
+                }
+                for obj in frame.objects
+            ],
+            "trials": trials,
+        }
+
+
+def wilson_interval(successes, n, z=1.959963984540054):
+    """The Wilson score interval (95% by default) of a binomial rate; (0, 1) when n is 0."""
+    if n == 0:
+        return 0.0, 1.0
+    phat = successes / n
+    denominator = 1 + z * z / n
+    centre = (phat + z * z / (2 * n)) / denominator
+    half = z * np.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / denominator
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+def _figure(successes, n):
+    low, high = wilson_interval(successes, n)
+    return {"successes": int(successes), "n": int(n), "rate": successes / n if n else 0.0, "low": low, "high": high}
+
+
+def figures(scene_records, n_best):
+    """The three figures from per-trial records.
+
+    top1: scenes whose first grasp holds (a scene without grasps counts as a failure).
+    top_n: holding grasps among the first n_best of every scene over n_best per scene, so a grasp
+      the finder did not return counts as a failure and returning fewer grasps cannot raise it.
+    coverage: objects with at least one holding grasp among their own best two (the first two
+      grasps whose centre lies on the object; holding means this object was lifted).
+    """
+    top1 = sum(bool(s["trials"]) and s["trials"][0]["success"] for s in scene_records)
+    top_n = sum(t["success"] for s in scene_records for t in s["trials"][:n_best])
+    covered, objects = 0, 0
+    for s in scene_records:
+        for obj in s["objects"]:
+            own = [t for t in s["trials"] if t["target_body_id"] == obj["body_id"]][:2]
+            covered += any(t["success"] and t["lifted_body_id"] == obj["body_id"] for t in own)
+            objects += 1
+    return {
+        "top1": _figure(top1, len(scene_records)),
+        "top_n": _figure(top_n, n_best * len(scene_records)),
+        "coverage": _figure(covered, objects),
+    }
+
+
+FIGURE_NAMES = {"top1": "top-1 success", "top_n": "top-N success", "coverage": "per-object coverage"}
+
+
+def figures_table(by_group, n_best):
+    """A plain-text table: one row per (group, figure)."""
+    lines = [f"{'scenes':<12} {'figure':<22} {'holds':>6} {'of':>5} {'rate':>6}   95% interval (Wilson)"]
+    for group, figs in by_group.items():
+        for key, f in figs.items():
+            name = FIGURE_NAMES[key].replace("N", str(n_best))
+            lines.append(
+                f"{group:<12} {name:<22} {f['successes']:>6} {f['n']:>5} {f['rate']:>6.3f}   "
+                f"[{f['low']:.3f}, {f['high']:.3f}]"
+            )
+    return "\n".join(lines)
+
+
+def plot_figures(by_group, n_best, path):
+    """Bars of the three figures per group of scenes with their Wilson intervals (Agg, no screen)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(8, 4.5))
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot()
+    groups, keys = list(by_group), list(FIGURE_NAMES)
+    width = 0.8 / len(keys)
+    for k, key in enumerate(keys):
+        x = np.arange(len(groups)) + (k - (len(keys) - 1) / 2) * width
+        rates = np.array([by_group[g][key]["rate"] for g in groups])
+        low = rates - np.array([by_group[g][key]["low"] for g in groups])
+        high = np.array([by_group[g][key]["high"] for g in groups]) - rates
+        ax.bar(x, rates, width, yerr=[low, high], capsize=3, label=FIGURE_NAMES[key].replace("N", str(n_best)))
+    ax.set_xticks(np.arange(len(groups)), [f"{g}\n({by_group[g]['top1']['n']} scenes)" for g in groups])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("rate (95% Wilson interval)")
+    ax.set_title("graspfind physical trials in pybullet")
+    ax.legend(loc="lower right")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+
+
+def evaluate_scenes(specs, config=None, n_best=6, q="qhigh", progress=None):
+    """Runs every spec's trials; (scene records, figures by group: "all" and each kind)."""
+    records = []
+    for spec in specs:
+        with SceneTrials(spec, q) as scene:
+            records.append(scene.run(config, n_best))
+        if progress is not None:
+            progress.update(1)
+    by_group = {"all": figures(records, n_best)}
+    for kind in SCENE_KINDS:
+        group = [r for r in records if r["kind"] == kind]
+        if group:
+            by_group[kind] = figures(group, n_best)
+    return records, by_group

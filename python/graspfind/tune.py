@@ -1,0 +1,199 @@
+"""Tuning the Config from physical trials: Optuna (seeded TPE) over the search and scoring knobs.
+
+The objective on a set of scenes is the mean of two trial figures (graspfind.trials.figures):
+top-N success (holding grasps over N per scene, so returning fewer grasps cannot help) and
+per-object coverage (objects with a holding grasp among their own best two). Frames are rendered
+once and every trial outcome is cached by scene and pose, which is exact because the physics is
+deterministic, so configs that pick the same grasps cost only a find_grasp call.
+
+The defaults are enqueued as Optuna's first trial, and a tuned Config replaces them only if it
+beats them on the training scenes and is not worse on the validation scenes; otherwise the
+defaults are kept. So the saved Config's validation figure is never below the defaults' (by
+construction: validation gates the choice, so it is not an untouched hold-out).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+# name: (low, high, log scale); units as in gf.Config.
+SEARCH_SPACE = {
+    "edge_threshold": (0.005, 0.04, True),
+    "antipodal_tolerance": (0.05, 0.5, False),
+    "friction_coef": (0.2, 1.0, False),
+    "flatness_tolerance_m": (0.001, 0.012, True),
+    "similarity_radius_m": (0.01, 0.08, False),
+    "similarity_angle_tolerance": (0.05, 0.5, False),
+    "similarity_width_tolerance_m": (0.002, 0.03, True),
+    "range_weight": (0.0, 3.0, False),
+}
+
+
+def _fields(config):
+    return [name for name in dir(config) if not name.startswith("_") and not callable(getattr(config, name))]
+
+
+def config_to_dict(config) -> dict:
+    """The Config as the JSON object graspfind_cli --config reads (every field by its name)."""
+    if hasattr(config, "to_json"):
+        return json.loads(config.to_json())
+    document = {}
+    for name in _fields(config):
+        value = getattr(config, name)
+        if name == "object_test":
+            value = value.name
+        elif name == "object_hues":
+            value = [list(pair) for pair in value]
+        document[name] = value
+    return document
+
+
+def config_from_dict(document: dict):
+    """A gf.Config from such an object; fields it leaves out keep their defaults."""
+    import graspfind_cpp as gf
+
+    if hasattr(gf.Config, "from_json"):
+        return gf.Config.from_json(json.dumps(document))
+    config = gf.Config()
+    known = set(_fields(config))
+    for name, value in document.items():
+        if name not in known:
+            raise ValueError(f"config: unknown key '{name}'")
+        if name == "object_test":
+            value = getattr(gf.ObjectTest, value)
+        elif name == "object_hues":
+            value = [tuple(pair) for pair in value]
+        setattr(config, name, value)
+    config.validate()
+    return config
+
+
+def read_config(path):
+    return config_from_dict(json.loads(Path(path).read_text()))
+
+
+def write_config(config, path):
+    Path(path).write_text(json.dumps(config_to_dict(config), indent=2) + "\n")
+
+
+def with_params(params: dict):
+    """gf.Config() with the searched fields set from params."""
+    import graspfind_cpp as gf
+
+    config = gf.Config()
+    for name, value in params.items():
+        setattr(config, name, float(value))
+    config.validate()
+    return config
+
+
+def default_params() -> dict:
+    import graspfind_cpp as gf
+
+    defaults = gf.Config()
+    return {name: float(getattr(defaults, name)) for name in SEARCH_SPACE}
+
+
+def objective_value(figs) -> float:
+    return (figs["top_n"]["rate"] + figs["coverage"]["rate"]) / 2
+
+
+def _run(scenes, config, n_best):
+    from .trials import figures
+
+    return figures([scene.run(config, n_best) for scene in scenes], n_best)
+
+
+def tune(train_specs, val_specs, n_trials, seed=0, n_best=6, q="qhigh", progress=None) -> dict:
+    """Searches SEARCH_SPACE on train_specs; returns a report (a dict) with the adopted params."""
+    import optuna
+
+    from .trials import SceneTrials
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    train = [SceneTrials(spec, q) for spec in train_specs]
+    val = [SceneTrials(spec, q) for spec in val_specs]
+    try:
+
+        def objective(trial):
+            params = {
+                name: trial.suggest_float(name, low, high, log=log) for name, (low, high, log) in SEARCH_SPACE.items()
+            }
+            try:
+                config = with_params(params)
+            except ValueError:
+                return 0.0
+            figs = _run(train, config, n_best)
+            for key, f in figs.items():
+                trial.set_user_attr(key, f["rate"])
+            if progress is not None:
+                progress.update(1)
+            return objective_value(figs)
+
+        study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
+        defaults = default_params()
+        study.enqueue_trial(defaults)
+        study.optimize(objective, n_trials=n_trials)
+
+        default_train = study.trials[0].value
+        best = max(study.trials, key=lambda t: (t.value, -t.number))  # first of the best
+        tuned = best.params if best.value > default_train else defaults
+        tuned_train = best.value if best.value > default_train else default_train
+        default_val_figs = _run(val, with_params(defaults), n_best)
+        tuned_val_figs = _run(val, with_params(tuned), n_best) if tuned != defaults else default_val_figs
+        default_val, tuned_val = objective_value(default_val_figs), objective_value(tuned_val_figs)
+        if tuned == defaults:
+            adopted, reason = defaults, "no trial beat the defaults on the training scenes"
+        elif tuned_val < default_val:
+            adopted, reason = defaults, "the best trial was worse than the defaults on the validation scenes"
+        else:
+            adopted, reason = tuned, "the best trial beat the defaults on training and is not worse on validation"
+        return {
+            "n_trials": n_trials,
+            "seed": seed,
+            "n_best": n_best,
+            "q": q,
+            "train_scenes": [spec.index for spec in train_specs],
+            "train_seeds": [spec.seed for spec in train_specs],
+            "val_seeds": [spec.seed for spec in val_specs],
+            "objective": "(top-N success + per-object coverage) / 2",
+            "defaults": defaults,
+            "best_trial": best.number,
+            "best_params": tuned,
+            "train": {"defaults": default_train, "best": tuned_train},
+            "validation": {
+                "defaults": default_val,
+                "best": tuned_val,
+                "defaults_figures": default_val_figs,
+                "best_figures": tuned_val_figs,
+            },
+            "adopted": adopted,
+            "adopted_is_defaults": adopted == defaults,
+            "reason": reason,
+            "history": [
+                {"number": t.number, "value": t.value, "params": t.params, **t.user_attrs} for t in study.trials
+            ],
+        }
+    finally:
+        for scene in train + val:
+            scene.close()
+
+
+def report_table(report) -> str:
+    lines = [f"{'parameter':<30} {'default':>10} {'best':>10}"]
+    for name in SEARCH_SPACE:
+        lines.append(f"{name:<30} {report['defaults'][name]:>10.4g} {report['best_params'][name]:>10.4g}")
+    lines.append("")
+    lines.append(f"{'objective':<30} {'default':>10} {'best':>10}")
+    for split in ("train", "validation"):
+        lines.append(f"{split:<30} {report[split]['defaults']:>10.3f} {report[split]['best']:>10.3f}")
+    for key in ("top1", "top_n", "coverage"):
+        d, b = report["validation"]["defaults_figures"][key], report["validation"]["best_figures"][key]
+        lines.append(
+            f"{'  validation ' + key:<30} {d['successes']:>4}/{d['n']:<5} {b['successes']:>4}/{b['n']:<5}"
+            f"  [{d['low']:.2f}, {d['high']:.2f}] vs [{b['low']:.2f}, {b['high']:.2f}]"
+        )
+    lines.append("")
+    lines.append(f"adopted: {'defaults' if report['adopted_is_defaults'] else 'best trial'} ({report['reason']})")
+    return "\n".join(lines)

@@ -1,0 +1,137 @@
+"""Physical trials in pybullet: grasps that should hold do, grasps that must fail do, and the
+same scene and grasp always give the same outcome."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from graspfind.sim import Scene
+from graspfind.trials import LIFT_M, TrialWorld, block_grasp_pose
+
+
+@pytest.fixture(scope="module")
+def cubes():
+    """The UR5 scene's three 5 cm cubes (seed 0); only their poses and sizes are used."""
+    with Scene(seed=0) as scene:
+        return list(scene.objects)
+
+
+@pytest.fixture(scope="module")
+def long_box():
+    """One 0.12 x 0.03 x 0.04 m box: wider than the opening along x, narrow along y."""
+    with Scene(seed=1, n_blocks=1, sizes=[(0.12, 0.03, 0.04)]) as scene:
+        return list(scene.objects)
+
+
+@pytest.fixture(scope="module")
+def cube_world(cubes):
+    with TrialWorld(cubes) as world:
+        yield world
+
+
+@pytest.fixture(scope="module")
+def long_box_world(long_box):
+    with TrialWorld(long_box) as world:
+        yield world
+
+
+def test_same_scene_and_grasp_give_the_same_outcome_and_height(cube_world, cubes):
+    pose = block_grasp_pose(cubes[1], offset_m=(0.004, -0.003), yaw_offset_rad=0.1)
+    first, second = cube_world.run(pose), cube_world.run(pose)
+    assert first == second
+    with TrialWorld(cubes) as other:
+        assert other.run(pose) == first
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_grasp_across_a_true_axis_at_the_centre_holds(cube_world, cubes, axis):
+    for obj in cubes:
+        result = cube_world.run(block_grasp_pose(obj, axis=axis))
+        assert result.success, (obj.name, result)
+        assert result.lifted_body_id == obj.body_id
+        assert result.lifted_m > 0.9 * LIFT_M
+        assert result.opening_m == pytest.approx(obj.size_m[axis], abs=0.003)
+
+
+def test_grasp_with_its_centre_6_cm_off_the_block_fails(cube_world, cubes):
+    obj = cubes[0]
+    away = obj.top_center_world()[:2]
+    direction = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0.0])
+    # Away from the block area's centre, so the offset lands on the table, not on another block.
+    result = cube_world.run(block_grasp_pose(obj, offset_m=tuple(0.06 * direction)))
+    assert not result.success
+    assert result.lifted_body_id is None
+
+
+def test_fingers_opened_narrower_than_the_block_fail(cube_world, cubes):
+    result = cube_world.run(block_grasp_pose(cubes[0]), max_half_opening_m=0.02)
+    assert not result.success
+    assert result.insertion_m < 0.005  # the pads landed on the top face
+
+
+def test_block_wider_than_the_maximum_opening_fails(long_box_world, long_box):
+    result = long_box_world.run(block_grasp_pose(long_box[0], axis=0))
+    assert not result.success
+    assert result.insertion_m < 0.005
+
+
+def test_long_box_holds_across_its_narrow_axis(long_box_world, long_box):
+    assert long_box_world.run(block_grasp_pose(long_box[0], axis=1)).success
+
+
+def test_closing_along_the_diagonal_of_a_long_box_fails(long_box_world, long_box):
+    sx, sy, _ = long_box[0].size_m
+    result = long_box_world.run(block_grasp_pose(long_box[0], yaw_offset_rad=math.atan2(sy, sx)))
+    assert not result.success
+
+
+def test_rejects_a_pose_that_is_not_4x4(cube_world):
+    with pytest.raises(ValueError, match="grasp_pose_world"):
+        cube_world.run(np.eye(3))
+
+
+def test_detected_top_grasp_on_the_ur5_frame_holds():
+    import graspfind_cpp as gf
+
+    from graspfind.evaluate import world_pose
+
+    with Scene(seed=0) as scene:
+        frame = scene.render("qhigh")
+    grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=1)
+    with TrialWorld(frame.objects) as world:
+        result = world.run(world_pose(grasps[0], frame.camera_pose_world))
+    assert result.success
+    on = frame.segmentation[int(round(grasps[0].center[1])), int(round(grasps[0].center[0]))]
+    assert result.lifted_body_id == on
+
+
+def test_evaluate_json_figures_match_its_trial_records(tmp_path):
+    from graspfind.__main__ import main
+    from graspfind.trials import wilson_interval
+
+    out = tmp_path / "eval.json"
+    plot = tmp_path / "eval.png"
+    assert (
+        main(["evaluate", "--scenes", "3", "--seed", "5", "--n-best", "4", "--json", str(out), "--plot", str(plot)])
+        == 0
+    )
+    doc = json.loads(out.read_text())
+    assert plot.stat().st_size > 0
+    scenes, n_best = doc["scenes"], doc["n_best"]
+    assert len(scenes) == 3
+    top1 = [bool(s["trials"]) and s["trials"][0]["success"] for s in scenes]
+    top_n = sum(t["success"] for s in scenes for t in s["trials"][:n_best])
+    covered = []
+    for s in scenes:
+        for obj in s["objects"]:
+            own = [t for t in s["trials"] if t["target_body_id"] == obj["body_id"]][:2]
+            covered.append(any(t["success"] and t["lifted_body_id"] == obj["body_id"] for t in own))
+    figures = doc["figures"]
+    assert figures["top1"]["successes"] == sum(top1) and figures["top1"]["n"] == 3
+    assert figures["top_n"]["successes"] == top_n and figures["top_n"]["n"] == n_best * 3
+    assert figures["coverage"]["successes"] == sum(covered) and figures["coverage"]["n"] == len(covered)
+    for f in figures.values():
+        assert f["rate"] == pytest.approx(f["successes"] / f["n"])
+        assert [f["low"], f["high"]] == pytest.approx(list(wilson_interval(f["successes"], f["n"])))
