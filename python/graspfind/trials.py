@@ -464,19 +464,25 @@ class SceneTrials:
         return self._cache[key]
 
     def run(self, config=None, n_best=6):
-        """find_grasp on the frame with `config`, a trial for each grasp; the scene's record (a dict)."""
+        """find_grasp on the frame with `config`, a trial for each grasp; the scene's record (a dict).
+
+        It tries max(n_best, grasps_per_object x objects) grasps, so that coverage sees every
+        object's own best two; top-1 and top-N read only the first n_best.
+        """
         import graspfind_cpp as gf
 
         from .evaluate import world_pose
 
         frame = self.frame
-        kwargs = {} if config is None else {"config": config}
+        config = gf.Config() if config is None else config
+        # Enough grasps for every object's own best two (coverage), however small n_best is.
+        n_request = max(n_best, config.grasps_per_object * len(frame.objects))
         grasps = gf.find_grasp(
             frame.depth,
             frame.rgb if self.spec.use_rgb else None,
             camera=frame.intrinsics.to_camera(),
-            n_best=n_best,
-            **kwargs,
+            config=config,
+            n_best=n_request,
         )
         trials = []
         for rank, grasp in enumerate(grasps):
@@ -543,7 +549,8 @@ def figures(scene_records, n_best):
     top_n: holding grasps among the first n_best of every scene over n_best per scene, so a grasp
       the finder did not return counts as a failure and returning fewer grasps cannot raise it.
     coverage: objects with at least one holding grasp among their own best two (the first two
-      grasps whose centre lies on the object; holding means this object was lifted).
+      grasps whose centre lies on the object, among all the scene's tried grasps; holding means
+      this object was lifted).
     """
     top1 = sum(bool(s["trials"]) and s["trials"][0]["success"] for s in scene_records)
     top_n = sum(t["success"] for s in scene_records for t in s["trials"][:n_best])
@@ -589,8 +596,8 @@ def plot_figures(by_group, n_best, path):
     for k, key in enumerate(keys):
         x = np.arange(len(groups)) + (k - (len(keys) - 1) / 2) * width
         rates = np.array([by_group[g][key]["rate"] for g in groups])
-        low = rates - np.array([by_group[g][key]["low"] for g in groups])
-        high = np.array([by_group[g][key]["high"] for g in groups]) - rates
+        low = np.maximum(0.0, rates - np.array([by_group[g][key]["low"] for g in groups]))  # >= 0 despite rounding
+        high = np.maximum(0.0, np.array([by_group[g][key]["high"] for g in groups]) - rates)
         ax.bar(x, rates, width, yerr=[low, high], capsize=3, label=FIGURE_NAMES[key].replace("N", str(n_best)))
     ax.set_xticks(np.arange(len(groups)), [f"{g}\n({by_group[g]['top1']['n']} scenes)" for g in groups])
     ax.set_ylim(0, 1.05)
