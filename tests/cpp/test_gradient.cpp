@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
+#include <string>
 
 using namespace graspfind;
 
@@ -101,4 +104,122 @@ TEST(DepthGradient, StridedViewGivesTheSameResultAsContiguous) {
 TEST(DepthGradient, WithoutDirectionLeavesTheDirectionPlaneEmpty) {
     const auto d = ramp(4, 4, 0.1, 0.0, 1.0);
     EXPECT_TRUE(depth_gradient(view_of(d, 4, 4), false).direction.empty());
+}
+
+namespace {
+
+// The stage as first written, pixel by pixel through DepthView::at, double arithmetic and
+// std::hypot: the fast paths must give these floats to the bit.
+Gradient reference_gradient(const DepthView& depth) {
+    Gradient g;
+    g.gx = cv::Mat1f(depth.rows, depth.cols, 0.0f);
+    g.gy = cv::Mat1f(depth.rows, depth.cols, 0.0f);
+    g.magnitude = cv::Mat1f(depth.rows, depth.cols, 0.0f);
+    for (int r = 1; r + 1 < depth.rows; ++r) {
+        for (int c = 1; c + 1 < depth.cols; ++c) {
+            const double left = depth.at(r, c - 1), right = depth.at(r, c + 1);
+            const double up = depth.at(r - 1, c), down = depth.at(r + 1, c);
+            if (!(valid_depth(left) && valid_depth(right) && valid_depth(up) && valid_depth(down) &&
+                  valid_depth(depth.at(r, c)))) {
+                continue;
+            }
+            const double dx = (right - left) / 2.0, dy = (up - down) / 2.0;
+            g.gx(r, c) = static_cast<float>(dx);
+            g.gy(r, c) = static_cast<float>(dy);
+            g.magnitude(r, c) = static_cast<float>(std::hypot(dx, dy));
+        }
+    }
+    return g;
+}
+
+bool same_bits(const cv::Mat1f& a, const cv::Mat1f& b) {
+    return a.size() == b.size() && a.isContinuous() && b.isContinuous() &&
+           std::memcmp(a.data, b.data, a.total() * sizeof(float)) == 0;
+}
+
+void expect_reference(const DepthView& view, const std::string& what) {
+    const Gradient fast = depth_gradient(view, false);
+    const Gradient slow = reference_gradient(view);
+    EXPECT_TRUE(same_bits(fast.gx, slow.gx)) << what << ": gx";
+    EXPECT_TRUE(same_bits(fast.gy, slow.gy)) << what << ": gy";
+    EXPECT_TRUE(same_bits(fast.magnitude, slow.magnitude)) << what << ": magnitude";
+}
+
+// Depths spread over many binades, with every kind of invalid reading sprinkled in.
+template <typename T>
+std::vector<T> random_depth(int rows, int cols, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    const T invalid[] = {T(0),
+                         T(-0.3),
+                         std::numeric_limits<T>::quiet_NaN(),
+                         std::numeric_limits<T>::infinity(),
+                         -std::numeric_limits<T>::infinity(),
+                         T(2e30)};
+    std::vector<T> d(static_cast<std::size_t>(rows * cols));
+    for (auto& z : d) {
+        const double pick = unit(rng);
+        if (pick < 0.05) {
+            z = invalid[rng() % 6];
+        } else if (pick < 0.5) {
+            z = static_cast<T>(0.5 + 0.1 * unit(rng));  // a table and boxes
+        } else {
+            z = static_cast<T>(std::ldexp(unit(rng) + 0.5, static_cast<int>(rng() % 200) - 140));
+        }
+    }
+    return d;
+}
+
+}  // namespace
+
+TEST(DepthGradient, FastPathsMatchTheReferenceToTheBitOnRandomDepth) {
+    for (std::uint32_t seed = 1; seed <= 8; ++seed) {
+        const int rows = 17 + static_cast<int>(seed), cols = 30 + 3 * static_cast<int>(seed);  // odd tails
+        const auto d32 = random_depth<float>(rows, cols, seed);
+        const auto d64 = random_depth<double>(rows, cols, seed);
+        expect_reference(view_of(d32, rows, cols), "float32 seed " + std::to_string(seed));
+        expect_reference(view_of(d64, rows, cols), "float64 seed " + std::to_string(seed));
+    }
+}
+
+TEST(DepthGradient, FastPathsMatchTheReferenceToTheBitOnARenderedScene) {
+    test::Scene s;
+    s.rows = 120;
+    s.cols = 161;
+    s.tilt_du = 1e-4;
+    s.tilt_dv = -3e-5;
+    s.boxes = {{50, 60, 40, 30, 0.3}, {120, 50, 20, 50, -0.7, 0.03}};
+    s.render();
+    s.at(10, 10) = 0.0f;
+    s.at(80, 90) = std::numeric_limits<float>::quiet_NaN();
+    expect_reference(s.depth_view(), "float32 scene");
+    const std::vector<double> d64(s.depth.begin(), s.depth.end());
+    expect_reference(view_of(d64, s.rows, s.cols), "float64 scene");
+}
+
+TEST(DepthGradient, FastPathsMatchTheReferenceWhereTheMagnitudeIsAFloatMidpoint) {
+    // dx, dy from Pythagorean triples (p^2 - q^2, 2pq, p^2 + q^2) whose hypotenuse is an odd
+    // 25-bit integer: hypot is then exactly halfway between two floats, the case where a
+    // different rounding of the magnitude would show.
+    const int rows = 3, cols = 64;
+    std::vector<double> d(static_cast<std::size_t>(rows * cols), 1.0);
+    for (int c = 1; c + 1 < cols; c += 2) {
+        const double p = 4096.0 + c, q = 2.0 * (1 + c % 7);  // p odd, q even: hypotenuse odd
+        const double a = p * p - q * q, b = 2.0 * p * q, scale = 0x1p-30;
+        d[static_cast<std::size_t>(cols + c - 1)] = 1.0 - a * scale;
+        d[static_cast<std::size_t>(cols + c + 1)] = 1.0 + a * scale;
+        d[static_cast<std::size_t>(c)] = 1.0 + b * scale;
+        d[static_cast<std::size_t>(2 * cols + c)] = 1.0 - b * scale;
+    }
+    expect_reference(view_of(d, rows, cols), "midpoints");
+}
+
+TEST(DepthGradient, FastPathsMatchTheReferenceOnRowsWithPaddingAndOnSlices) {
+    // Rows padded to a longer stride (a numpy slice of a wider image), and a column slice.
+    const int rows = 9, cols = 21, stride = 32;
+    const auto wide = random_depth<float>(rows, stride, 99);
+    const DepthView padded{wide.data(), rows, cols, stride * 4, 4, DepthType::float32};
+    const DepthView every_other{wide.data(), rows, stride / 2, stride * 4, 8, DepthType::float32};
+    expect_reference(padded, "padded rows");
+    expect_reference(every_other, "every other column");
 }
