@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -34,6 +36,73 @@ bool in_hue_range(double hue, const HueRange& range) {
     return range.lo_deg <= range.hi_deg ? (hue >= range.lo_deg && hue <= range.hi_deg)
                                         : (hue >= range.lo_deg || hue <= range.hi_deg);
 }
+
+// is_object_color, exactly, at a few integer operations for most pixels.
+//
+// Value and saturation depend on the brightest and the darkest channel only, and for a given
+// brightest channel the reference's saturation test (each rounding monotone) passes for a
+// prefix of darkest values: darkest_[max] is the largest darkest channel that passes, found by
+// bisection on the reference's own arithmetic, -1 when none does (value too low or 0).
+// The hue is then computed in float from the integers, within 1e-4 degrees of the reference's
+// double hue (which is within 1e-12 of the exact rational); where that is closer than 0.01
+// degrees to a bound of a hue range, e.g. a hue of exactly 15 degrees, the pixel is decided
+// by the reference itself.
+class ColorTest {
+public:
+    explicit ColorTest(const Config& config) : config_(config) {
+        for (int max = 0; max < 256; ++max) darkest_[static_cast<std::size_t>(max)] = darkest_passing(max);
+        for (const HueRange& range : config.object_hues) {
+            bounds_.push_back(static_cast<float>(range.lo_deg));
+            bounds_.push_back(static_cast<float>(range.hi_deg));
+        }
+    }
+
+    bool operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const {
+        const int max = std::max({r, g, b}), min = std::min({r, g, b});
+        if (min > darkest_[static_cast<std::size_t>(max)]) return false;
+        const float chroma = static_cast<float>(max - min);
+        float hue;  // as the reference: the first channel equal to the maximum decides
+        if (r == max) {
+            hue = 60.0f * static_cast<float>(g - b) / chroma;
+            if (hue < 0.0f) hue += 360.0f;
+        } else if (g == max) {
+            hue = 120.0f + 60.0f * static_cast<float>(b - r) / chroma;
+        } else {
+            hue = 240.0f + 60.0f * static_cast<float>(r - g) / chroma;
+        }
+        for (const float bound : bounds_) {
+            if (std::abs(hue - bound) < 0.01f) return is_object_color(r, g, b, config_);
+        }
+        return std::any_of(config_.object_hues.begin(), config_.object_hues.end(),
+                           [&](const HueRange& range) { return in_hue_range(hue, range); });
+    }
+
+private:
+    // is_object_color's value and saturation tests, with its arithmetic.
+    bool value_and_saturation_pass(int max, int min) const {
+        const double value = max / 255.0;
+        const double chroma = value - min / 255.0;
+        return !(value < config_.min_value || value <= 0.0 || chroma / value < config_.min_saturation || chroma <= 0.0);
+    }
+
+    int darkest_passing(int max) const {
+        if (max == 0 || !value_and_saturation_pass(max, 0)) return -1;
+        int lo = 0, hi = max - 1;  // passes at lo; chroma > 0 needs min < max
+        while (lo < hi) {
+            const int mid = (lo + hi + 1) / 2;
+            if (value_and_saturation_pass(max, mid)) {
+                lo = mid;
+            } else {
+                hi = mid - 1;
+            }
+        }
+        return lo;
+    }
+
+    const Config& config_;
+    std::array<int, 256> darkest_{};
+    std::vector<float> bounds_;
+};
 
 }  // namespace
 
@@ -102,6 +171,31 @@ bool is_object_color(std::uint8_t r8, std::uint8_t g8, std::uint8_t b8, const Co
                        [&](const HueRange& range) { return in_hue_range(hue, range); });
 }
 
+namespace {
+
+// f(label) for every pixel set in the 0/1 mask, skipping eight clear mask bytes at a time.
+template <typename F>
+void for_each_object_pixel(const cv::Mat1b& mask, cv::Mat1i& labels, F&& f) {
+    for (int r = 0; r < mask.rows; ++r) {
+        const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+        int* l = labels.ptr<int>(r);
+        int c = 0;
+        for (; c + 8 <= mask.cols; c += 8) {
+            std::uint64_t word;
+            std::memcpy(&word, m + c, sizeof word);
+            if (word == 0) continue;
+            for (int k = c; k < c + 8; ++k) {
+                if (m[k]) f(l[k]);
+            }
+        }
+        for (; c < mask.cols; ++c) {
+            if (m[c]) f(l[c]);
+        }
+    }
+}
+
+}  // namespace
+
 ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
     if (config.object_test == ObjectTest::automatic) {
         return rgb.empty() ? ObjectTest::foreground : ObjectTest::color;
@@ -117,10 +211,19 @@ ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
 ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Config& config) {
     cv::Mat1b mask(depth.rows, depth.cols, std::uint8_t{0});
     if (resolved_object_test(config, rgb) == ObjectTest::color) {
-        for (int r = 0; r < depth.rows; ++r) {
-            auto* m = mask.ptr<std::uint8_t>(r);
-            for (int c = 0; c < depth.cols; ++c) {
-                m[c] = is_object_color(rgb.at(r, c, 0), rgb.at(r, c, 1), rgb.at(r, c, 2), config) ? 1 : 0;
+        const ColorTest is_object(config);
+        if (rgb.col_stride == 3 && rgb.channel_stride == 1) {
+            for (int r = 0; r < depth.rows; ++r) {
+                const std::uint8_t* p = rgb.data + r * rgb.row_stride;
+                auto* m = mask.ptr<std::uint8_t>(r);
+                for (int c = 0; c < depth.cols; ++c, p += 3) m[c] = is_object(p[0], p[1], p[2]) ? 1 : 0;
+            }
+        } else {
+            for (int r = 0; r < depth.rows; ++r) {
+                auto* m = mask.ptr<std::uint8_t>(r);
+                for (int c = 0; c < depth.cols; ++c) {
+                    m[c] = is_object(rgb.at(r, c, 0), rgb.at(r, c, 1), rgb.at(r, c, 2)) ? 1 : 0;
+                }
             }
         }
     } else {
@@ -140,17 +243,20 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
     }
 
     ObjectLabels out;
-    cv::Mat stats, centroids;
-    const int n = cv::connectedComponentsWithStats(mask, out.labels, stats, centroids, 8, CV_32S);
+    // cv::connectedComponents labels exactly as cv::connectedComponentsWithStats (the same
+    // labeller, without the statistics, which cost six times the labelling in OpenCV 4.6);
+    // the areas are counted here, visiting only the object pixels.
+    const int n = cv::connectedComponents(mask, out.labels, 8, CV_32S);
+    std::vector<int> area(static_cast<std::size_t>(n), 0);
+    for_each_object_pixel(mask, out.labels, [&](int& label) { ++area[static_cast<std::size_t>(label)]; });
     // Renumber the components that are large enough as 1..count, in scan order.
     std::vector<int> renumber(static_cast<std::size_t>(n), 0);
     for (int i = 1; i < n; ++i) {
-        if (stats.at<int>(i, cv::CC_STAT_AREA) >= config.min_object_area_px)
+        if (area[static_cast<std::size_t>(i)] >= config.min_object_area_px)
             renumber[static_cast<std::size_t>(i)] = ++out.count;
     }
-    for (int r = 0; r < out.labels.rows; ++r) {
-        int* l = out.labels.ptr<int>(r);
-        for (int c = 0; c < out.labels.cols; ++c) l[c] = renumber[static_cast<std::size_t>(l[c])];
+    if (out.count + 1 < n) {  // else every component is kept and the labels are already 0..count
+        for_each_object_pixel(mask, out.labels, [&](int& label) { label = renumber[static_cast<std::size_t>(label)]; });
     }
     return out;
 }

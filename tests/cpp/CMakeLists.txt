@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(graspfind_tests
   test_gradient.cpp
+  test_objects.cpp
   test_search.cpp
   test_spatial_hash.cpp
   test_score.cpp

@@ -1,0 +1,133 @@
+#include "graspfind/objects.hpp"
+
+#include "scenes.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cstring>
+#include <random>
+#include <string>
+
+using namespace graspfind;
+
+namespace {
+
+// The stage as first written: the colour test pixel by pixel through RgbView::at, then
+// cv::connectedComponentsWithStats, components below min_object_area_px dropped and the rest
+// renumbered in scan order. label_objects must give exactly these labels.
+cv::Mat1i reference_color_labels(const RgbView& rgb, const Config& config) {
+    cv::Mat1b mask(rgb.rows, rgb.cols, std::uint8_t{0});
+    for (int r = 0; r < rgb.rows; ++r)
+        for (int c = 0; c < rgb.cols; ++c)
+            mask(r, c) = is_object_color(rgb.at(r, c, 0), rgb.at(r, c, 1), rgb.at(r, c, 2), config) ? 1 : 0;
+    cv::Mat1i labels;
+    cv::Mat stats, centroids;
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    std::vector<int> renumber(static_cast<std::size_t>(n), 0);
+    int count = 0;
+    for (int i = 1; i < n; ++i)
+        if (stats.at<int>(i, cv::CC_STAT_AREA) >= config.min_object_area_px)
+            renumber[static_cast<std::size_t>(i)] = ++count;
+    for (int r = 0; r < labels.rows; ++r)
+        for (int c = 0; c < labels.cols; ++c) labels(r, c) = renumber[static_cast<std::size_t>(labels(r, c))];
+    return labels;
+}
+
+bool same(const cv::Mat1i& a, const cv::Mat1i& b) {
+    return a.size() == b.size() && cv::countNonZero(a != b) == 0;
+}
+
+// A depth view of any size whose every pixel reads one value (strides 0): the colour test
+// reads no depth.
+DepthView flat_depth(const float& z, int rows, int cols) {
+    return DepthView{&z, rows, cols, 0, 0, DepthType::float32};
+}
+
+Config color_config() {
+    Config config;
+    config.object_test = ObjectTest::color;
+    return config;
+}
+
+}  // namespace
+
+TEST(LabelObjects, ColorMaskMatchesTheReferenceOnEveryRgbColour) {
+    // All 2^24 colours in one 4096 x 4096 image, r and g varying fastest: the mask (every
+    // component kept) must be is_object_color's, pixel for pixel.
+    const int side = 4096;
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(side) * side * 3);
+    for (std::size_t i = 0; i < std::size_t{1} << 24; ++i) {
+        rgb[3 * i] = static_cast<std::uint8_t>(i);
+        rgb[3 * i + 1] = static_cast<std::uint8_t>(i >> 8);
+        rgb[3 * i + 2] = static_cast<std::uint8_t>(i >> 16);
+    }
+    Config config = color_config();
+    config.min_object_area_px = 1;
+    const float z = 0.5f;
+    const ObjectLabels objects = label_objects(flat_depth(z, side, side), view_of(rgb, side, side), config);
+    std::size_t mismatches = 0;
+    for (std::size_t i = 0; i < std::size_t{1} << 24; ++i) {
+        const bool expected = is_object_color(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], config);
+        const bool got = objects.labels(static_cast<int>(i / side), static_cast<int>(i % side)) != 0;
+        if (expected != got && ++mismatches <= 5) {
+            ADD_FAILURE() << "rgb (" << int(rgb[3 * i]) << ", " << int(rgb[3 * i + 1]) << ", " << int(rgb[3 * i + 2])
+                          << "): expected " << expected;
+        }
+    }
+    EXPECT_EQ(mismatches, 0u);
+}
+
+TEST(LabelObjects, ColorLabelsMatchTheReferenceForOtherThresholdsAndHues) {
+    // Random colours in blobs, thresholds off the defaults and ranges whose bounds are hues
+    // that integer colours hit exactly (15, 30, 60 degrees) or nearly.
+    std::mt19937 rng(7);
+    const int rows = 240, cols = 320;
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            const bool blob = ((r / 12) * 7 + (c / 9) * 3) % 5 < 2;
+            for (int k = 0; k < 3; ++k)
+                rgb[static_cast<std::size_t>((r * cols + c) * 3 + k)] =
+                    static_cast<std::uint8_t>(blob ? rng() % 256 : 100 + rng() % 8);
+        }
+    }
+    const float z = 0.5f;
+    const std::vector<std::vector<HueRange>> hues = {{{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}},
+                                                     {{330.0, 30.0}},
+                                                     {{60.0, 180.0}, {200.0, 200.0}},
+                                                     {{14.999999, 15.000001}, {100.0 / 3.0, 300.0}},
+                                                     {{0.0, 360.0}}};
+    for (std::size_t h = 0; h < hues.size(); ++h) {
+        for (const double saturation : {0.0, 0.35, 0.5, 1.0}) {
+            for (const double value : {0.0, 0.15, 0.6}) {
+                for (const int area : {1, 30}) {
+                    Config config = color_config();
+                    config.object_hues = hues[h];
+                    config.min_saturation = saturation;
+                    config.min_value = value;
+                    config.min_object_area_px = area;
+                    const auto objects = label_objects(flat_depth(z, rows, cols), view_of(rgb, rows, cols), config);
+                    EXPECT_TRUE(same(objects.labels, reference_color_labels(view_of(rgb, rows, cols), config)))
+                        << "hues " << h << " saturation " << saturation << " value " << value << " area " << area;
+                }
+            }
+        }
+    }
+}
+
+TEST(LabelObjects, ColorLabelsMatchTheReferenceOnAStridedRgbView) {
+    // Planar RGB (channels a plane apart), as a numpy transpose would give.
+    test::Scene s;
+    s.boxes = {{40, 40, 30, 30, 0.2}, {110, 70, 25, 40, 0.0, 0.05, 200, 30, 30}, {80, 100, 4, 4}};
+    s.render();
+    std::vector<std::uint8_t> planar(s.rgb.size());
+    const std::size_t plane = static_cast<std::size_t>(s.rows * s.cols);
+    for (std::size_t i = 0; i < plane; ++i)
+        for (std::size_t k = 0; k < 3; ++k) planar[k * plane + i] = s.rgb[3 * i + k];
+    const RgbView view{planar.data(), s.rows, s.cols, s.cols, 1, static_cast<std::ptrdiff_t>(plane)};
+    const Config config = color_config();
+    const auto objects = label_objects(s.depth_view(), view, config);
+    EXPECT_TRUE(same(objects.labels, reference_color_labels(s.rgb_view(), config)));
+    EXPECT_EQ(objects.count, 2);  // the 4 x 4 box is below min_object_area_px
+}
