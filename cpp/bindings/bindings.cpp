@@ -1,6 +1,7 @@
 // graspfind_cpp: the C++ core for Python. Converts types, checks what crosses the boundary and
 // releases the GIL; the logic stays in the core.
 #include "graspfind/gradient.hpp"
+#include "io.hpp"
 #include "graspfind/pipeline.hpp"
 #include "graspfind/score.hpp"
 #include "graspfind/search.hpp"
@@ -185,6 +186,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("flatness_tolerance_m", &Config::flatness_tolerance_m)
         .def_readwrite("contact_length_m", &Config::contact_length_m)
         .def_readwrite("contact_length_px", &Config::contact_length_px, "without a camera")
+        .def_readwrite("max_surface_slope", &Config::max_surface_slope,
+                       "rad; with a camera, grasped surfaces within this of the table")
         .def_readwrite("object_test", &Config::object_test)
         .def_property(
             "object_hues",
@@ -211,6 +214,21 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("min_object_area_px", &Config::min_object_area_px)
         .def(
             "validate", [](const Config& c) { validate(c); }, "Raises ValueError naming the first bad field.")
+        .def(
+            "to_json", [](const Config& c) { return to_json(c).dump(2); },
+            "Every field by its name, as graspfind_cli --config reads it.")
+        .def_static(
+            "from_json",
+            [](const std::string& text) {
+                Json parsed;
+                try {
+                    parsed = Json::parse(text);
+                } catch (const Json::parse_error& e) {
+                    throw py::value_error(std::string("config: not JSON: ") + e.what());
+                }
+                return config_from_json(parsed);
+            },
+            "text"_a, "A Config from JSON text; keys not given keep the defaults, unknown keys are an error.")
         .def("__repr__", [](const Config& c) {
             std::ostringstream s;
             s << "Config(edge_threshold=" << c.edge_threshold << ", antipodal_tolerance=" << c.antipodal_tolerance
@@ -283,27 +301,23 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         "candidates"_a, "camera"_a = py::none(), "config"_a = py::none(),
         doc("The pixel tolerances used to score these candidates.", {kCameraDoc, kConfigDoc}).c_str());
 
-    m.def(
-        "score_candidates",
-        [](const std::vector<Candidate>& candidates, const std::optional<Camera>& camera,
-           const std::optional<Config>& config) {
-            const Similarity s = similarity_for(candidates, camera, config_or_default(config));
-            py::gil_scoped_release release;
-            return score_candidates(candidates, s);
-        },
-        "candidates"_a, "camera"_a = py::none(), "config"_a = py::none(),
-        doc("Stage 3: similarity counts on a spatial hash.", {kCameraDoc, kConfigDoc}).c_str());
-
-    m.def(
-        "score_candidates_brute_force",
-        [](const std::vector<Candidate>& candidates, const std::optional<Camera>& camera,
-           const std::optional<Config>& config) {
-            const Similarity s = similarity_for(candidates, camera, config_or_default(config));
-            py::gil_scoped_release release;
-            return score_candidates_brute_force(candidates, s);
-        },
-        "candidates"_a, "camera"_a = py::none(), "config"_a = py::none(),
-        doc("Stage 3 by comparing every pair, the report's O(n^2) reference.", {kCameraDoc, kConfigDoc}).c_str());
+    // The hash and the brute-force reference share one signature and must give equal scores.
+    using Scorer = std::vector<Score> (*)(const std::vector<Candidate>&, const Similarity&);
+    const auto bind_scorer = [&m](const char* name, Scorer scorer, const char* what) {
+        m.def(
+            name,
+            [scorer](const std::vector<Candidate>& candidates, const std::optional<Camera>& camera,
+                     const std::optional<Config>& config) {
+                const Similarity s = similarity_for(candidates, camera, config_or_default(config));
+                py::gil_scoped_release release;
+                return scorer(candidates, s);
+            },
+            "candidates"_a, "camera"_a = py::none(), "config"_a = py::none(),
+            doc(what, {kCameraDoc, kConfigDoc}).c_str());
+    };
+    bind_scorer("score_candidates", &score_candidates, "Stage 3: similarity counts on a spatial hash.");
+    bind_scorer("score_candidates_brute_force", &score_candidates_brute_force,
+                "Stage 3 by comparing every pair, the report's O(n^2) reference.");
 
     m.def(
         "select_best",

@@ -31,6 +31,7 @@ class Config:
     flatness_tolerance_m: float
     contact_length_m: float
     contact_length_px: float
+    max_surface_slope: float
     object_test: ObjectTest
     object_hues: list[tuple[float, float]]
     min_saturation: float
@@ -46,6 +47,9 @@ class Config:
     min_object_area_px: int
     def __init__(self) -> None: ...
     def validate(self) -> None: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> Config: ...
 
 class Gradient:
     @property
