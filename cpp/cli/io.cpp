@@ -36,20 +36,7 @@ std::string lower_extension(const std::string& path) {
     return ext;
 }
 
-// The whole file, or "PATH: no such file" / "PATH: is not a regular file" / "PATH: cannot be read".
-std::string read_bytes(const std::string& path) {
-    std::error_code ec;
-    const auto status = std::filesystem::status(path, ec);
-    if (ec || !std::filesystem::exists(status)) fail(path, "no such file");
-    if (!std::filesystem::is_regular_file(status)) fail(path, "is not a regular file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(path, "cannot be opened for reading");
-    std::ostringstream out;
-    out << in.rdbuf();
-    if (in.bad()) fail(path, "cannot be read");
-    return out.str();
-}
-
+// Throws "PATH: no such file" / "PATH: is not a regular file" / "PATH: cannot be opened for reading".
 void require_file(const std::string& path) {
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
@@ -57,6 +44,16 @@ void require_file(const std::string& path) {
     if (!std::filesystem::is_regular_file(status)) fail(path, "is not a regular file");
     std::ifstream in(path, std::ios::binary);
     if (!in) fail(path, "cannot be opened for reading");
+}
+
+// The whole file; the errors of require_file, or "PATH: cannot be read".
+std::string read_bytes(const std::string& path) {
+    require_file(path);
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream out;
+    out << in.rdbuf();
+    if (in.bad()) fail(path, "cannot be read");
+    return out.str();
 }
 
 // libpng prints its own "libpng error: ..." to stderr before OpenCV gives up on a corrupt file;
@@ -301,6 +298,7 @@ const std::vector<std::pair<const char*, double Config::*>>& double_fields() {
         {"flatness_tolerance_m", &Config::flatness_tolerance_m},
         {"contact_length_m", &Config::contact_length_m},
         {"contact_length_px", &Config::contact_length_px},
+        {"max_surface_slope", &Config::max_surface_slope},
         {"min_saturation", &Config::min_saturation},
         {"min_value", &Config::min_value},
         {"foreground_min_height_m", &Config::foreground_min_height_m},

@@ -42,7 +42,8 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     if (n_best < 1) throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
     const Gradient gradient = depth_gradient(depth, false);
     const ObjectLabels objects = label_objects(depth, rgb, config);
-    const std::vector<Candidate> candidates = search_pairs(depth, gradient, objects, camera, config);
+    const std::vector<Candidate> candidates =
+        search_pairs(depth, gradient, objects, camera, config, support_for_search(depth, camera, config));
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);

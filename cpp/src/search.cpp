@@ -66,8 +66,13 @@ double grasp_angle(double du, double dv) {
     return angle;
 }
 
+SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config) {
+    return camera ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
+}
+
 std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
-                                    const std::optional<Camera>& camera, const Config& config) {
+                                    const std::optional<Camera>& camera, const Config& config,
+                                    const SupportPlane& support) {
     const int rows = depth.rows, cols = depth.cols;
     const float threshold = static_cast<float>(config.edge_threshold);
     const double cone = std::atan(config.friction_coef);
@@ -98,18 +103,22 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
     };
     // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
     // pad needs: at half that length along the edge on both sides the normal still agrees.
-    // This rejects box corners, whose smoothed normal points along the diagonal.
-    auto on_straight_edge = [&](int r, int c, double nu, double nv, double half_length_px) {
+    // This rejects box corners, whose smoothed normal points along the diagonal. `normal_of`
+    // gives the normal at a pixel, given the one expected there.
+    auto on_straight_edge = [&](int r, int c, double nu, double nv, double half_length_px, const auto& normal_of) {
         for (const double side : {-1.0, 1.0}) {
             const int x = static_cast<int>(std::lround(c - side * nv * half_length_px));
             const int y = static_cast<int>(std::lround(r + side * nu * half_length_px));
-            if (x < 0 || y < 0 || x >= cols || y >= rows) return false;
+            if (x < 1 || y < 1 || x + 1 >= cols || y + 1 >= rows) return false;
             double mu, mv;
-            if (!normal_at(y, x, nu, -nv, mu, mv) || angle_between(mu, mv, nu, nv) > config.antipodal_tolerance) {
+            if (!normal_of(y, x, nu, nv, mu, mv) || angle_between(mu, mv, nu, nv) > config.antipodal_tolerance) {
                 return false;
             }
         }
         return true;
+    };
+    auto step_normal = [&](int r, int c, double nu, double nv, double& mu, double& mv) {
+        return normal_at(r, c, nu, -nv, mu, mv);
     };
     // With a camera, the checks below run in the plane of the surface beside p1 (through its
     // normal a few pixels inward): under perspective the image of a square is no square, and
@@ -138,6 +147,39 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
         return Eigen::Vector3d((*pb - *pa).normalized());
     };
     const double cone_sine = std::sin(cone);
+    // Where the top face turns into a side face (a crease: a tilted camera sees no depth step
+    // there), the side face's depth gradient is no normal of the crease. But the inverse depth of
+    // two planes differs by an affine function of the pixel that vanishes on their crease, so its
+    // gradient is the crease's normal in the image, exactly. Outward: where the surface falls away.
+    auto crease_normal = [&](const Plane& top, int r, int c, double& nu, double& nv) {
+        const double d = top.normal.dot(top.point);
+        auto excess = [&](int y, int x, double& e) {
+            const double z = depth.at(y, x);
+            if (!valid_depth(z)) return false;
+            const Eigen::Vector3d ray((x - camera->cx) / camera->fx, (y - camera->cy) / camera->fy, 1.0);
+            e = 1.0 / z - top.normal.dot(ray) / d;
+            return true;
+        };
+        double left, right, up, down;
+        if (!excess(r, c - 1, left) || !excess(r, c + 1, right) || !excess(r - 1, c, up) || !excess(r + 1, c, down)) {
+            return false;
+        }
+        const double eu = (right - left) / 2.0, ev = (down - up) / 2.0;
+        const double m = std::hypot(eu, ev);
+        if (!(m > 0.0)) return false;
+        nu = -eu / m;
+        nv = -ev / m;
+        return true;
+    };
+    // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
+    // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
+    std::optional<Eigen::Vector3d> support_normal;
+    if (camera && support.found) {
+        const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
+                                support.a * camera->cx + support.b * camera->cy + support.c);
+        if (n.norm() > 0.0) support_normal = n.normalized();
+    }
+    const double min_cos_to_support = std::cos(config.max_surface_slope);
     for (int r = 1; r + 1 < rows; ++r) {
         const float* mag_row = gradient.magnitude.ptr<float>(r);
         for (int c = 1; c + 1 < cols; ++c) {
@@ -146,11 +188,12 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
             if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
             const double z1 = depth.at(r, c);
             const Limits limits = limits_at(z1, camera, config, diagonal_px);
-            if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2)) continue;
+            if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, step_normal)) continue;
             // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
             // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
             const Eigen::Vector2d p1(c, r), inward(-n1u, -n1v), tangent1(-n1v, n1u);
             const std::optional<Plane> plane = surface_beside(r, c, n1u, n1v);
+            if (plane && support_normal && std::abs(plane->normal.dot(*support_normal)) < min_cos_to_support) continue;
             Eigen::Vector2d walk = inward;
             if (plane) {
                 if (const auto d = perpendicular_in_plane(*camera, p1, tangent1, inward, plane->normal, plane->point)) {
@@ -162,17 +205,20 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
             const double step_px = 1.0 / dominant;
             const int max_steps = static_cast<int>(limits.max_px / step_px);
 
-            // Start only on the near side of the step: if the first inward pixel is itself an
-            // edge pointing our way, p1 is on the far (background) side.
+            // Start only on the near side of the step: within two pixels outward the depth must
+            // be farther, else p1 lies on the background side of the edge. (Two: a pixel step
+            // along a slanted normal can land on the band's other near-side pixel.)
             {
-                const int u = static_cast<int>(std::lround(c + su)), v = static_cast<int>(std::lround(r + sv));
-                if (gradient.magnitude(v, u) >= threshold) {
-                    double nu, nv;
-                    if (normal_at(v, u, gradient.gx(v, u), gradient.gy(v, u), nu, nv) &&
-                        angle_between(nu, nv, n1u, n1v) <= config.antipodal_tolerance) {
-                        continue;
-                    }
+                const double dom = std::max(std::abs(n1u), std::abs(n1v));
+                bool near_side = false;
+                for (int k = 1; k <= 2 && !near_side; ++k) {
+                    const int u = static_cast<int>(std::lround(c + k * n1u / dom));
+                    const int v = static_cast<int>(std::lround(r + k * n1v / dom));
+                    if (u < 0 || v < 0 || u >= cols || v >= rows) break;
+                    const double z_out = depth.at(v, u);
+                    near_side = valid_depth(z_out) && z_out - z1 > config.flatness_tolerance_m;
                 }
+                if (!near_side) continue;
             }
 
             LineFit fit;
@@ -197,8 +243,24 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
                 // The surface falls away: (last_u, last_v) is the partner. Its normal is read
                 // where the depth changes, at (u, v), expecting it opposite to p1's (a diagonal
                 // walk can step over the one-pixel outer band of a step edge).
+                // At a crease (no step edge at (u, v)) read the normal one pixel further, on the
+                // side face, from the planes' inverse-depth difference.
+                // (A diagonal walk can step over a step edge's one-pixel outer band: look around.)
+                bool step_edge = false;
+                for (int y = v - 1; y <= v + 1; ++y)
+                    for (int x = u - 1; x <= u + 1; ++x) step_edge = step_edge || gradient.magnitude(y, x) >= threshold;
+                const bool crease = plane && !step_edge;
+                const int cu = static_cast<int>(std::lround(c + su * (k + 1)));
+                const int cv = static_cast<int>(std::lround(r + sv * (k + 1)));
+                if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols || cv + 1 >= rows)) break;
+                auto partner_normal = [&](int y, int x, double nu, double nv, double& mu, double& mv) {
+                    return crease ? crease_normal(*plane, y, x, mu, mv) : normal_at(y, x, nu, -nv, mu, mv);
+                };
                 double n2u, n2v;
-                if (!normal_at(v, u, -n1u, n1v, n2u, n2v) || n2u * n1u + n2v * n1v >= 0.0) break;
+                if (!(crease ? crease_normal(*plane, cv, cu, n2u, n2v) : normal_at(v, u, -n1u, n1v, n2u, n2v)) ||
+                    n2u * n1u + n2v * n1v >= 0.0) {
+                    break;
+                }
                 const double du = last_u - c, dv = last_v - r;
                 const double width = std::hypot(du, dv);
                 if (width < limits.min_px || width > limits.max_px || width <= 0.0) break;
@@ -212,7 +274,9 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
                 if (!edge1 || !edge2 || !closing) break;
                 if (std::acos(std::min(1.0, std::abs(edge1->dot(*edge2)))) > config.antipodal_tolerance) break;
                 if (std::abs(closing->dot(*edge1)) > cone_sine || std::abs(closing->dot(*edge2)) > cone_sine) break;
-                if (!on_straight_edge(v, u, n2u, n2v, limits.contact_px / 2)) break;
+                if (!on_straight_edge(crease ? cv : v, crease ? cu : u, n2u, n2v, limits.contact_px / 2,
+                                      partner_normal))
+                    break;
 
                 Candidate cand;
                 cand.p1 = {c, r};
@@ -220,12 +284,26 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
                 cand.center = {(c + last_u) / 2.0, (r + last_v) / 2.0};
                 cand.width_px = width;
                 cand.angle = grasp_angle(du, dv);
-                const int cu = static_cast<int>(std::lround(cand.center.x()));
-                const int cv = static_cast<int>(std::lround(cand.center.y()));
-                cand.object_id = objects.labels(cv, cu);
+                // The midpoint may fall between pixels: read all the pixels it touches, so a
+                // mirrored image gives the mirrored answer (rounding halves would not).
+                const int u0 = static_cast<int>(std::floor(cand.center.x()));
+                const int v0 = static_cast<int>(std::floor(cand.center.y()));
+                const int u1 = static_cast<int>(std::ceil(cand.center.x()));
+                const int v1 = static_cast<int>(std::ceil(cand.center.y()));
+                cand.object_id = objects.labels(v0, u0);
+                double z_sum = 0.0;
+                int z_count = 0;
+                for (const auto& [pu, pv] :
+                     {std::pair{u0, v0}, std::pair{u1, v0}, std::pair{u0, v1}, std::pair{u1, v1}}) {
+                    if (objects.labels(pv, pu) != cand.object_id) cand.object_id = 0;
+                    const double z = depth.at(pv, pu);
+                    if (valid_depth(z)) {
+                        z_sum += z;
+                        ++z_count;
+                    }
+                }
                 if (cand.object_id == 0) break;  // the midpoint is on no object
-                const double zc = depth.at(cv, cu);
-                cand.depth = valid_depth(zc) ? zc : (z1 + depth.at(last_v, last_u)) / 2.0;
+                cand.depth = z_count > 0 ? z_sum / z_count : (z1 + depth.at(last_v, last_u)) / 2.0;
                 out.push_back(cand);
                 break;
             }
@@ -239,7 +317,7 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
     check_inputs(depth, rgb, camera, config);
     const Gradient gradient = depth_gradient(depth, false);
     const ObjectLabels objects = label_objects(depth, rgb, config);
-    return search_pairs(depth, gradient, objects, camera, config);
+    return search_pairs(depth, gradient, objects, camera, config, support_for_search(depth, camera, config));
 }
 
 }  // namespace graspfind

@@ -88,6 +88,8 @@ void validate(const Config& c) {
     require(non_negative(c.contact_length_m), "contact_length_m", "non-negative and finite", c.contact_length_m);
     require(non_negative(c.contact_length_px) && c.contact_length_px <= 1e5, "contact_length_px", "in [0, 1e5]",
             c.contact_length_px);
+    require(positive(c.max_surface_slope) && c.max_surface_slope <= M_PI / 2, "max_surface_slope",
+            "in (0, pi/2] radians", c.max_surface_slope);
     require(positive(c.flatness_tolerance_m), "flatness_tolerance_m", "positive and finite", c.flatness_tolerance_m);
     if (c.object_test != ObjectTest::automatic && c.object_test != ObjectTest::color &&
         c.object_test != ObjectTest::foreground) {

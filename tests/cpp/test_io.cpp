@@ -454,6 +454,7 @@ Config unusual_config() {
     c.flatness_tolerance_m = 0.005;
     c.contact_length_m = 0.02;
     c.contact_length_px = 9.0;
+    c.max_surface_slope = 0.7;
     c.object_test = ObjectTest::foreground;
     c.object_hues = {{350.0, 10.0}, {100.5, 140.0}};
     c.min_saturation = 0.4;
@@ -490,7 +491,7 @@ TEST(ConfigJson, WritesEveryFieldByItsCppName) {
     EXPECT_EQ(j.at("object_test"), "automatic");
     EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
     EXPECT_EQ(j.at("grasps_per_object"), 2);
-    EXPECT_EQ(j.size(), 23u);  // every field of Config: update with it
+    EXPECT_EQ(j.size(), 24u);  // every field of Config: update with it
 }
 
 TEST(ConfigJson, MissingKeysKeepTheDefaults) {

@@ -168,3 +168,16 @@ def test_config_defaults_are_the_reports_values():
     assert c.grasps_per_object == 2
     assert c.object_hues == [(345.0, 15.0), (15.0, 40.0), (40.0, 70.0)]
     assert "edge_threshold=0.015" in repr(c)
+
+
+def test_config_round_trips_through_json_and_rejects_unknown_keys():
+    c = gf.Config()
+    c.edge_threshold = 0.02
+    c.object_test = gf.ObjectTest.foreground
+    back = gf.Config.from_json(c.to_json())
+    assert back.edge_threshold == 0.02 and back.object_test == gf.ObjectTest.foreground
+    assert gf.Config.from_json("{}").friction_coef == gf.Config().friction_coef
+    with pytest.raises(ValueError, match="no_such_knob"):
+        gf.Config.from_json('{"no_such_knob": 1}')
+    with pytest.raises(ValueError, match="config"):
+        gf.Config.from_json("{not json")

@@ -8,11 +8,7 @@ from graspfind.evaluate import correct_per_object, matches, world_pose  # noqa: 
 from graspfind.sim import Scene, true_grasps  # noqa: E402
 
 QHIGH_SEEDS = range(20)
-# At 30 degrees of tilt the near sides of a block are creases, not depth steps, and the centres
-# of the grasps found across them lean towards the camera by up to ~1 cm: 1 or 2 scenes in 10
-# miss a block or land just past the tolerance. Known and open (issue 3); strict, so a fix shows.
-TILT30_GAP = pytest.mark.xfail(reason="qtilt30: grasp centres lean ~1 cm towards the camera", strict=True)
-OTHER_VIEWS = ["qlow", "qhigher", "qtilt15", pytest.param("qtilt30", marks=TILT30_GAP)]
+OTHER_VIEWS = ["qlow", "qhigher", "qtilt15", "qtilt30"]
 OTHER_SEEDS = range(10)
 
 
@@ -43,7 +39,7 @@ def test_other_views_every_block_has_a_correct_grasp_with_the_same_config(q):
     assert not failures, failures
 
 
-@pytest.mark.parametrize("q", ["qhigh", "qtilt15", pytest.param("qtilt30", marks=TILT30_GAP)])
+@pytest.mark.parametrize("q", ["qhigh", "qtilt15", "qtilt30"])
 def test_world_pose_of_a_correct_grasp_is_on_the_blocks_vertical_and_approaches_downwards(q):
     for seed in range(5):
         frame, grasps, truth = detect(q, seed)

@@ -173,12 +173,8 @@ def test_a_mirrored_frame_gives_the_mirrored_candidates(frame, axis):
 @SETTINGS
 @given(frames(), st.sampled_from([0, 1]))
 def test_a_mirrored_frame_without_a_camera_gives_grasps_of_the_same_quality(frame, axis):
-    # Without a camera only: the core reads a candidate's depth at the centre pixel rounded with
-    # lround (half away from zero). A centre at a half pixel (x + 0.5) rounds to x + 1, its mirror
-    # image to the mirror of x, so the two frames sample different pixels (found: centre
-    # (30, 31.5) read 0.39303 m, mirrored 0.39322 m). With a camera that depth sets the
-    # similarity radius in pixels (median depth), and the scores, even the supports, of mirrored
-    # frames differ: test_mirrored_scores_with_a_camera below, reported in issue 5.
+    # With a camera the candidates' depths set the similarity radius: see
+    # test_mirrored_scores_with_a_camera below.
     depth, rgb, _ = frame
     original = gf.find_grasp(depth, rgb, n_best=6)
     flipped = gf.find_grasp(*mirrored(depth, rgb, None, axis), n_best=6)
@@ -186,10 +182,10 @@ def test_a_mirrored_frame_without_a_camera_gives_grasps_of_the_same_quality(fram
     np.testing.assert_allclose(sorted(g.score for g in flipped), sorted(g.score for g in original), atol=1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="core: centre depth read at lround(centre) is not mirror-symmetric (issue 5)")
 def test_mirrored_scores_with_a_camera():
-    # Three 5 cm boxes on a noisy table at 0.4 m (seed 182 of this generator shows the asymmetry:
-    # scores 2.017964 and, flipped up-down, 2.017989).
+    # Three 5 cm boxes on a noisy table at 0.4 m. Seed 182 of this generator once showed an
+    # asymmetry (scores 2.017964 and, flipped up-down, 2.017989): the core read a centre's depth
+    # at lround(centre); it now averages the pixels a half-pixel centre touches.
     rng = np.random.default_rng(182)
     depth = (0.4 + rng.normal(0.0, 0.002, (64, 64))).astype(np.float32)
     for _ in range(3):

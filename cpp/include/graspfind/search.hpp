@@ -32,9 +32,15 @@ namespace graspfind {
 //! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
 double grasp_angle(double du, double dv);
 
-// The search on a precomputed gradient and object labels (the pipeline's path).
+// The search on a precomputed gradient and object labels (the pipeline's path). With a camera
+// and a found supporting plane, only surfaces within max_surface_slope of that plane are
+// grasped across (top faces; not the side faces a tilted camera sees).
 std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
-                                    const std::optional<Camera>& camera, const Config& config);
+                                    const std::optional<Camera>& camera, const Config& config,
+                                    const SupportPlane& support = SupportPlane{});
+
+//! The supporting plane the search needs: fitted only when a camera is given.
+SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config);
 
 // The whole stage from the images: gradient, object labels, search.
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,

@@ -103,6 +103,7 @@ struct Config {
     double flatness_tolerance_m = 0.004;  //!< surface between contacts within this of a plane
     double contact_length_m = 0.01;       //!< each contact's edge straight over this length (a finger pad)
     double contact_length_px = 8.0;       //!< without a camera
+    double max_surface_slope = 0.5;       //!< rad; with a camera, grasped surfaces within this of the table
     ObjectTest object_test = ObjectTest::automatic;
     std::vector<HueRange> object_hues = {{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}};  //!< red, orange, yellow
     double min_saturation = 0.35;           //!< HSV saturation in [0, 1] of an object's colour
