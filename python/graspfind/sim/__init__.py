@@ -1,4 +1,5 @@
-"""graspfind.sim: a pybullet UR5 with a wrist camera over a table with coloured blocks.
+"""graspfind.sim: a pybullet UR5 with a wrist camera over a table with coloured blocks
+(boxes, or upright cylinders with shapes="cylinder").
 
 with Scene(seed=0) as scene:
     frame = scene.render("qhigh")   # rgb, depth (true z, metres), segmentation, camera
@@ -18,7 +19,7 @@ from .camera import (
 )
 from .configurations import CONFIGURATIONS, VIEWS, camera_target_pose
 from .frame import Frame, SceneObject
-from .scene import COLORS, TABLE_TOP_Z_M, Scene
+from .scene import COLORS, SHAPES, TABLE_TOP_Z_M, Scene
 from .ur5_model import JOINT_NAMES, camera_pose_world, dh_forward_kinematics, flange_pose_world
 from .ur5_urdf import ur5_urdf, write_ur5_urdf
 
@@ -26,6 +27,7 @@ __all__ = [
     "COLORS",
     "CONFIGURATIONS",
     "JOINT_NAMES",
+    "SHAPES",
     "TABLE_TOP_Z_M",
     "VIEWS",
     "Frame",

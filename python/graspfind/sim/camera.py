@@ -89,7 +89,11 @@ def pixel_angle(p1_uv, p2_uv):
 
 @dataclass(frozen=True)
 class TrueGrasp:
-    """One true grasp in the image: jaws on two opposite side faces of a block's top."""
+    """One true grasp in the image: jaws on two opposite side faces of a block's top.
+
+    On a cylinder the jaws close across a diameter, and any diameter will do: any_angle is True
+    and angle is one of them, so a grasp matches on its centre and width alone.
+    """
 
     u: float
     v: float
@@ -99,6 +103,7 @@ class TrueGrasp:
     fits_gripper: bool  # width_m <= the gripper's maximum opening
     p1: tuple  # (u, v) of the two top-face edge midpoints the jaws close on
     p2: tuple
+    any_angle: bool = False  # a cylinder: every closing direction through the centre is true
 
 
 @dataclass(frozen=True)
@@ -113,7 +118,8 @@ def true_grasps(objects, intrinsics, T_world_cam, max_opening_m=MAX_OPENING_M):
     """For each object, its top-face centre in pixels and a true grasp along each top-face axis.
 
     width_px is the pixel distance between the projected midpoints of the two top-face edges the
-    jaws close on, so it includes perspective and tilt.
+    jaws close on, so it includes perspective and tilt. A cylinder's two grasps are across two
+    perpendicular diameters, with any_angle set.
     """
     result = []
     for obj in objects:
@@ -134,6 +140,7 @@ def true_grasps(objects, intrinsics, T_world_cam, max_opening_m=MAX_OPENING_M):
                     fits_gripper=bool(width_m <= max_opening_m),
                     p1=p1,
                     p2=p2,
+                    any_angle=obj.shape == "cylinder",
                 )
             )
         result.append(

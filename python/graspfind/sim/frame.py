@@ -1,5 +1,7 @@
 """What a render returns: the images, the camera, and the ground truth of every object."""
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -9,7 +11,12 @@ from .camera import Intrinsics
 
 @dataclass(frozen=True)
 class SceneObject:
-    """A box resting on the table: its centre, its yaw about world z and its size."""
+    """A block resting on the table: its centre, its yaw about world z and its size.
+
+    shape is "box" or "cylinder". An upright cylinder's size_m is its bounding box (2r, 2r, height)
+    and radius_m its radius (None for a box); its frame turns by yaw like a box's, which changes
+    nothing of its geometry.
+    """
 
     body_id: int
     name: str
@@ -17,18 +24,25 @@ class SceneObject:
     size_m: tuple  # (sx, sy, sz) along the box's own x, y, z axes
     position_m: tuple  # world centre of the box
     yaw_rad: float
-    pose_world: np.ndarray = field(repr=False)  # 4x4, the box frame in the world
+    pose_world: np.ndarray = field(repr=False)  # 4x4, the block frame in the world
+    shape: str = "box"  # "box" or "cylinder"
+    radius_m: float | None = None  # a cylinder's radius
 
     def top_center_world(self):
-        """World centre of the top face."""
+        """World centre of the top face (a box's rectangle or a cylinder's disc)."""
         return self.pose_world[:3, 3] + self.pose_world[:3, 2] * self.size_m[2] / 2
 
     def top_axes_world(self):
-        """The top face's two edge directions (box x and y) as world unit 3-vectors."""
+        """The top face's two edge directions (block x and y) as world unit 3-vectors.
+
+        For a cylinder these are two perpendicular diameters; every other diameter is as good a
+        closing axis.
+        """
         return self.pose_world[:3, 0].copy(), self.pose_world[:3, 1].copy()
 
     def top_corners_world(self):
-        """(4, 3) world corners of the top face, counter-clockwise seen from above."""
+        """(4, 3) world corners of the top face, counter-clockwise seen from above; for a cylinder
+        the corners of the square around its top disc."""
         c, (ax, ay) = self.top_center_world(), self.top_axes_world()
         hx, hy = self.size_m[0] / 2, self.size_m[1] / 2
         return np.array([c + sx * hx * ax + sy * hy * ay for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])

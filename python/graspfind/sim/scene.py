@@ -1,8 +1,9 @@
 """A pybullet world: the UR5 with its wrist camera over a grey table with coloured blocks.
 
-Always p.DIRECT with the TinyRenderer (no screen, no GPU), each Scene on its own client, so
-several can exist at once. Nothing is ever stepped: blocks are placed resting on the table, and
-a render depends only on the seed, the options and the joint vector.
+The blocks are boxes or upright cylinders (p.GEOM_CYLINDER, which the TinyRenderer draws as a
+32-sided prism). Always p.DIRECT with the TinyRenderer (no screen, no GPU), each Scene on its own
+client, so several can exist at once. Nothing is ever stepped: blocks are placed resting on the
+table, and a render depends only on the seed, the options and the joint vector.
 """
 
 import os
@@ -28,6 +29,7 @@ TABLE_SIZE_M = (3.0, 3.0, 0.05)  # fills every named view, qhigher and qtilt30 i
 # margin; qhigh and every other named view see more.
 BLOCK_AREA_HALF_EXTENTS_M = (0.11, 0.16)  # along world x (image v) and world y (image u)
 BLOCK_MASS_KG = 0.1
+SHAPES = ("box", "cylinder")
 
 
 def _cube_or_box(size):
@@ -37,6 +39,16 @@ def _cube_or_box(size):
     if size.shape != (3,) or np.any(size <= 0):
         raise ValueError(f"sizes: each size must be an edge or (sx, sy, sz) > 0, got {size}")
     return tuple(float(s) for s in size)
+
+
+def _shape_size(shape, size):
+    """A block's bounding box (sx, sy, sz); a cylinder's is (d, d, height), so sx must equal sy."""
+    if shape not in SHAPES:
+        raise ValueError(f"shapes: unknown shape {shape!r}; give one of {list(SHAPES)}")
+    size = _cube_or_box(size)
+    if shape == "cylinder" and size[0] != size[1]:
+        raise ValueError(f"sizes: a cylinder's size is its diameter or (diameter, diameter, height), got {size}")
+    return size
 
 
 def _color(color):
@@ -50,6 +62,23 @@ def _color(color):
     return str(name), tuple(float(c) for c in rgb)
 
 
+def block_shapes(client, shape, size_m, rgba):
+    """(collision, visual) shape ids of a block: a box of size_m, or a cylinder of diameter
+    size_m[0] and height size_m[2] with its axis along the body's z. (pybullet names a cylinder's
+    height `height` for collision shapes and `length` for visual ones.)"""
+    if shape == "cylinder":
+        radius, height = size_m[0] / 2, size_m[2]
+        return (
+            p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height, physicsClientId=client),
+            p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=rgba, physicsClientId=client),
+        )
+    half = [s / 2 for s in size_m]
+    return (
+        p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client),
+        p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=client),
+    )
+
+
 class Scene:
     """The world. Use as a context manager, or call close() to disconnect."""
 
@@ -59,6 +88,7 @@ class Scene:
         n_blocks=3,
         sizes=0.05,
         colors=("orange", "red", "yellow"),
+        shapes="box",
         width=640,
         height=480,
         fov_deg=60.0,
@@ -75,7 +105,12 @@ class Scene:
             raise ValueError(f"sizes: expected one size or {n_blocks}, got {len(sizes)}")
         if isinstance(colors, str) or not colors:
             raise ValueError("colors: expected a non-empty sequence of colours")
-        self.sizes_m = [_cube_or_box(s) for s in sizes]
+        # One shape for every block ("box" or "cylinder"), or one shape per block.
+        shapes = [shapes] * n_blocks if isinstance(shapes, str) else list(shapes)
+        if len(shapes) != n_blocks:
+            raise ValueError(f"shapes: expected one shape or {n_blocks}, got {len(shapes)}")
+        self.shapes = shapes
+        self.sizes_m = [_shape_size(shape, s) for shape, s in zip(shapes, sizes)]
         self.colors = [_color(colors[i % len(colors)]) for i in range(n_blocks)]
         self.width, self.height, self.fov_deg = int(width), int(height), float(fov_deg)
         self.near_m, self.far_m, self.shadows = float(near_m), float(far_m), bool(shadows)
@@ -121,24 +156,24 @@ class Scene:
             physicsClientId=c,
         )
         rng = np.random.default_rng(seed)
-        placements = sample_placements(rng, [s[:2] for s in self.sizes_m], area_half_extents_m, min_gap_m)
+        placements = sample_placements(
+            rng, [s[:2] for s in self.sizes_m], area_half_extents_m, min_gap_m, shapes=self.shapes
+        )
         self.objects = [
-            self._add_block(i, size, color, xy_yaw)
-            for i, (size, color, xy_yaw) in enumerate(zip(self.sizes_m, self.colors, placements))
+            self._add_block(i, shape, size, color, xy_yaw)
+            for i, (shape, size, color, xy_yaw) in enumerate(zip(self.shapes, self.sizes_m, self.colors, placements))
         ]
         self.set_joint_positions(CONFIGURATIONS["qhigh"])
 
-    def _add_block(self, index, size_m, color, xy_yaw):
+    def _add_block(self, index, shape, size_m, color, xy_yaw):
         c = self.client
         (color_name, rgb), (x, y, yaw) = color, xy_yaw
-        half = [s / 2 for s in size_m]
         position = (float(x), float(y), TABLE_TOP_Z_M + size_m[2] / 2)
+        collision, visual = block_shapes(c, shape, size_m, [*rgb, 1])
         body_id = p.createMultiBody(
             baseMass=BLOCK_MASS_KG,
-            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
-            baseVisualShapeIndex=p.createVisualShape(
-                p.GEOM_BOX, halfExtents=half, rgbaColor=[*rgb, 1], physicsClientId=c
-            ),
+            baseCollisionShapeIndex=collision,
+            baseVisualShapeIndex=visual,
             basePosition=position,
             baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
             physicsClientId=c,
@@ -148,12 +183,14 @@ class Scene:
         pose[:3, 3] = position
         return SceneObject(
             body_id=body_id,
-            name=f"block_{index}",
+            name=f"{'cylinder' if shape == 'cylinder' else 'block'}_{index}",
             color_name=color_name,
             size_m=size_m,
             position_m=position,
             yaw_rad=float(yaw),
             pose_world=pose,
+            shape=shape,
+            radius_m=size_m[0] / 2 if shape == "cylinder" else None,
         )
 
     def set_joint_positions(self, q):
