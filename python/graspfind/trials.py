@@ -29,7 +29,7 @@ import numpy as np
 import pybullet as p
 
 from .sim import ur5_model
-from .sim.scene import BLOCK_MASS_KG, TABLE_SIZE_M, TABLE_TOP_Z_M
+from .sim.scene import BLOCK_MASS_KG, TABLE_SIZE_M, TABLE_TOP_Z_M, block_shapes
 
 TIME_STEP_S = 1.0 / 240.0
 SOLVER_ITERATIONS = 50
@@ -103,7 +103,8 @@ def _orthonormal(R):
 class TrialWorld:
     """A pybullet client of its own on which grasps are tried against a scene's objects.
 
-    objects: the SceneObjects of a Frame (or Scene.objects); only their poses and sizes are used.
+    objects: the SceneObjects of a Frame (or Scene.objects); only their shapes, poses and sizes
+    are used (boxes and upright cylinders, as the scene built them).
     """
 
     def __init__(self, objects, table_top_z_m=TABLE_TOP_Z_M, closing_force_n=CLOSING_FORCE_N):
@@ -125,14 +126,14 @@ class TrialWorld:
 
     # --- building -------------------------------------------------------------------------
 
-    def _box(self, half_extents, mass, position, orientation, friction, rgba):
+    def _body(self, shape, size_m, mass, position, orientation, friction, rgba):
+        """A box of size_m, or an upright cylinder of diameter size_m[0] and height size_m[2]."""
         c = self.client
+        collision, visual = block_shapes(c, shape, size_m, rgba)
         body = p.createMultiBody(
             baseMass=mass,
-            baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_BOX, halfExtents=half_extents, physicsClientId=c),
-            baseVisualShapeIndex=p.createVisualShape(
-                p.GEOM_BOX, halfExtents=half_extents, rgbaColor=rgba, physicsClientId=c
-            ),
+            baseCollisionShapeIndex=collision,
+            baseVisualShapeIndex=visual,
             basePosition=position,
             baseOrientation=orientation,
             physicsClientId=c,
@@ -152,14 +153,15 @@ class TrialWorld:
             physicsClientId=c,
         )
         p.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=c)
-        half = [s / 2 for s in TABLE_SIZE_M]
-        self.table_id = self._box(
-            half, 0.0, [0, 0, self.table_top_z_m - half[2]], [0, 0, 0, 1], TABLE_FRICTION, [0.5, 0.5, 0.5, 1]
+        table_z = self.table_top_z_m - TABLE_SIZE_M[2] / 2
+        self.table_id = self._body(
+            "box", TABLE_SIZE_M, 0.0, [0, 0, table_z], [0, 0, 0, 1], TABLE_FRICTION, [0.5, 0.5, 0.5, 1]
         )
         self.body_ids = {}
         for obj in self.objects:
-            body = self._box(
-                [s / 2 for s in obj.size_m],
+            body = self._body(
+                obj.shape,
+                obj.size_m,
                 BLOCK_MASS_KG,
                 list(obj.pose_world[:3, 3]),
                 _rotation_matrix_to_quaternion(obj.pose_world[:3, :3]),
@@ -349,8 +351,9 @@ def run_trial(objects, grasp_pose_world, **kwargs) -> TrialResult:
 
 
 def block_grasp_pose(obj, axis=0, offset_m=(0.0, 0.0), yaw_offset_rad=0.0):
-    """A top-down world grasp pose on a box: closing along its top face's axis `axis` (0: x, 1: y),
+    """A top-down world grasp pose on a block: closing along its top face's axis `axis` (0: x, 1: y),
     origin at the top face's centre shifted by offset_m (world x, y), turned by yaw_offset_rad.
+    On a cylinder every yaw_offset_rad closes across a diameter.
     """
     a = obj.yaw_rad + (0.0 if axis == 0 else np.pi / 2) + yaw_offset_rad
     x = np.array([np.cos(a), np.sin(a), 0.0])
@@ -363,18 +366,18 @@ def block_grasp_pose(obj, axis=0, offset_m=(0.0, 0.0), yaw_offset_rad=0.0):
 
 # --- evaluation over a seeded set of scenes ---------------------------------------------------
 #
-# graspfind.sim builds boxes only (no cylinders), so the set varies the boxes instead: the UR5's
-# three 5 cm cubes, mixed box sizes, more blocks, and colours outside the report's hues (found
-# without RGB, by the foreground test).
+# The UR5's three 5 cm cubes, mixed box sizes, more blocks, colours outside the report's hues
+# (found without RGB, by the foreground test), and upright cylinders of 4-6 cm diameter.
 
-SCENE_KINDS = ("ur5", "mixed", "many", "depth_only")
+SCENE_KINDS = ("ur5", "mixed", "many", "depth_only", "cylinders")
 DEPTH_ONLY_COLORS = (("blue", (0.1, 0.3, 0.9)), ("green", (0.1, 0.7, 0.2)), ("purple", (0.5, 0.1, 0.7)))
 REPORT_COLORS = ("orange", "red", "yellow")
 
 
 @dataclass(frozen=True)
 class SceneSpec:
-    """One scene of the set: Scene(seed, sizes, colors); use_rgb=False calls find_grasp on depth alone."""
+    """One scene of the set: Scene(seed, sizes, colors, shapes); use_rgb=False calls find_grasp on
+    depth alone. shapes is one shape for every block ("box" or "cylinder") or one per block."""
 
     index: int
     kind: str
@@ -382,6 +385,7 @@ class SceneSpec:
     sizes: tuple
     colors: tuple
     use_rgb: bool = True
+    shapes: str | tuple = "box"
 
 
 def _random_boxes(rng, n, low_m=0.03, high_m=0.08, low_h_m=0.03, high_h_m=0.06):
@@ -389,6 +393,15 @@ def _random_boxes(rng, n, low_m=0.03, high_m=0.08, low_h_m=0.03, high_h_m=0.06):
         (float(rng.uniform(low_m, high_m)), float(rng.uniform(low_m, high_m)), float(rng.uniform(low_h_m, high_h_m)))
         for _ in range(n)
     )
+
+
+def _random_cylinders(rng, n, low_r_m=0.02, high_r_m=0.03, low_h_m=0.03, high_h_m=0.06):
+    """Bounding boxes (d, d, h) of n upright cylinders: radius in [2, 3) cm, height in [3, 6) cm."""
+    sizes = []
+    for _ in range(n):
+        d, h = 2 * float(rng.uniform(low_r_m, high_r_m)), float(rng.uniform(low_h_m, high_h_m))
+        sizes.append((d, d, h))
+    return tuple(sizes)
 
 
 def scene_spec(index, seed=0):
@@ -404,6 +417,8 @@ def scene_spec(index, seed=0):
         return SceneSpec(index, kind, scene_seed, _random_boxes(rng, n), colors)
     if kind == "many":
         return SceneSpec(index, kind, scene_seed, ((0.04, 0.04, 0.04),) * 5, REPORT_COLORS)
+    if kind == "cylinders":
+        return SceneSpec(index, kind, scene_seed, _random_cylinders(rng, 3), REPORT_COLORS, shapes="cylinder")
     return SceneSpec(index, kind, scene_seed, _random_boxes(rng, 3), DEPTH_ONLY_COLORS, use_rgb=False)
 
 
@@ -412,18 +427,21 @@ def scene_specs(n_scenes, seed=0, start=0):
 
 
 def render_scene(spec, q="qhigh"):
-    """The spec's Frame at q. A spec whose boxes cannot all be placed loses its last box."""
+    """The spec's Frame at q. A spec whose blocks cannot all be placed loses its last block."""
     from .sim import Scene
 
     sizes, colors = list(spec.sizes), list(spec.colors)
+    shapes = spec.shapes if isinstance(spec.shapes, str) else list(spec.shapes)
     while True:
         try:
-            with Scene(seed=spec.seed, n_blocks=len(sizes), sizes=sizes, colors=colors) as scene:
+            with Scene(seed=spec.seed, n_blocks=len(sizes), sizes=sizes, colors=colors, shapes=shapes) as scene:
                 return scene.render(q)
         except ValueError:
             if len(sizes) == 1:
                 raise
             sizes.pop()
+            if not isinstance(shapes, str):
+                shapes.pop()
 
 
 class SceneTrials:
@@ -516,7 +534,9 @@ class SceneTrials:
                     "body_id": obj.body_id,
                     "name": obj.name,
                     "color": obj.color_name,
+                    "shape": obj.shape,
                     "size_m": list(obj.size_m),
+                    "radius_m": obj.radius_m,
                     "position_m": list(obj.position_m),
                     "yaw_rad": obj.yaw_rad,
                 }
