@@ -107,7 +107,7 @@ private:
 }  // namespace
 
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
-    const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(depth.rows) * depth.cols / 4000.0)));
+    const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(depth.rows) * depth.cols / 1500.0)));
     std::vector<Sample> samples;
     for (int r = step / 2; r < depth.rows; r += step) {
         for (int c = step / 2; c < depth.cols; c += step) {
@@ -122,7 +122,10 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     const auto pick = [&] { return samples[rng() % samples.size()]; };
     Eigen::Vector3d best = Eigen::Vector3d::Zero();
     std::size_t best_inliers = 0;
-    for (int iteration = 0; iteration < 200; ++iteration) {
+    // Adaptive stopping (Fischler and Bolles): enough draws that, with the best inlier ratio w
+    // seen so far, an all-inlier draw has come up with probability 0.999: log(0.001) / log(1 - w^3).
+    int needed = 200;
+    for (int iteration = 0; iteration < needed; ++iteration) {
         const auto p = plane_through(pick(), pick(), pick());
         if (!p) continue;
         const auto inliers = static_cast<std::size_t>(
@@ -130,6 +133,10 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
         if (inliers > best_inliers) {
             best_inliers = inliers;
             best = *p;
+            const double w = static_cast<double>(inliers) / static_cast<double>(samples.size());
+            const double miss = 1.0 - w * w * w;
+            if (miss <= 0.0) break;
+            needed = std::clamp(static_cast<int>(std::ceil(std::log(0.001) / std::log(miss))), 10, 200);
         }
     }
     if (best_inliers < std::max<std::size_t>(3, samples.size() / 4)) return plane;

@@ -16,9 +16,9 @@ struct SupportPlane {
     double depth_at(double u, double v) const { return 1.0 / (a * u + b * v + c); }
 };
 
-// RANSAC over a grid of at most ~4000 valid pixels with a fixed seed (the same frame always
-// gives the same plane), inliers within `tolerance_m` of depth, then least squares on them.
-// found = false when fewer than 3 valid pixels or no plane explains a quarter of the sample.
+// RANSAC (adaptive stopping, at most 200 draws) over a grid of ~1500 valid pixels with a fixed seed (the same frame
+// always gives the same plane), inliers within `tolerance_m` of depth, then least squares on them. found = false when
+// fewer than 3 valid pixels or no plane explains a quarter of the sample.
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m);
 
 // The report's colour test on one pixel: HSV hue in one of `config.object_hues`, saturation at
