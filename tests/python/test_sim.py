@@ -18,7 +18,7 @@ from graspfind.sim import (
     true_grasps,
     world_to_camera,
 )
-from graspfind.sim.placement import footprint, polygon_distance
+from graspfind.sim.placement import Disc, footprint, footprint_distance, polygon_distance
 
 STATED_VIEWS = {  # name: (camera height above the table top in m or None, tilt deg, distance m)
     "qhigh": (0.60, 0.0, 0.60),
@@ -28,6 +28,8 @@ STATED_VIEWS = {  # name: (camera height above the table top in m or None, tilt 
     "qtilt30": (None, 30.0, 0.60),
 }
 SEEDS = (0, 1, 2)
+MIXED_SHAPES = ["cylinder", "box", "cylinder", "box"]
+MIXED_SIZES = [0.05, (0.08, 0.03, 0.04), (0.04, 0.04, 0.06), 0.06]
 
 
 @pytest.fixture(scope="module")
@@ -260,3 +262,133 @@ def test_blocks_lie_inside_every_named_view_with_a_margin():
         for name, q in CONFIGURATIONS.items():
             u, v = project(intrinsics, camera_pose_world(q), corners)
             assert u.min() > 10 and u.max() < 629 and v.min() > 10 and v.max() < 469, (seed, name)
+
+
+def _matches_any_angle(grasp, true_grasp):
+    """graspfind.evaluate.matches with its tolerances, except that a true grasp with any_angle (a
+    cylinder) matches on its centre and width alone."""
+    from graspfind.evaluate import ANGLE_TOLERANCE_RAD, CENTER_TOLERANCE, WIDTH_TOLERANCE, angle_difference_mod_pi
+
+    off_px = np.hypot(grasp.center[0] - true_grasp.u, grasp.center[1] - true_grasp.v)
+    return bool(
+        off_px <= CENTER_TOLERANCE * true_grasp.width_px
+        and (true_grasp.any_angle or angle_difference_mod_pi(grasp.angle, true_grasp.angle) <= ANGLE_TOLERANCE_RAD)
+        and abs(grasp.width_px - true_grasp.width_px) <= WIDTH_TOLERANCE * true_grasp.width_px
+    )
+
+
+@pytest.fixture(scope="module")
+def cylinder_frame():
+    """One 5 cm-diameter, 5 cm-high upright cylinder at qhigh."""
+    with Scene(seed=0, n_blocks=1, sizes=[0.05], shapes="cylinder") as world:
+        return world.render("qhigh")
+
+
+def test_cylinders_are_scene_objects_with_a_shape_and_a_radius():
+    with Scene(seed=4, n_blocks=4, sizes=MIXED_SIZES, shapes=MIXED_SHAPES) as world:
+        objects = world.objects
+    assert [o.shape for o in objects] == MIXED_SHAPES
+    assert [o.name for o in objects] == ["cylinder_0", "block_1", "cylinder_2", "block_3"]
+    assert [o.radius_m for o in objects] == [0.025, None, 0.02, None]
+    assert objects[2].size_m == (0.04, 0.04, 0.06)  # a cylinder's size is its bounding box
+    assert objects[2].top_center_world()[2] == pytest.approx(TABLE_TOP_Z_M + 0.06)
+    ax, ay = objects[0].top_axes_world()
+    assert abs(ax @ ay) < 1e-12 and abs(ax[2]) < 1e-12 and abs(ay[2]) < 1e-12  # two horizontal diameters
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_cylinder_top_centres_project_onto_their_cylinders_and_backproject_within_5mm(seed):
+    with Scene(seed=seed, n_blocks=4, sizes=MIXED_SIZES, shapes=MIXED_SHAPES) as world:
+        for name in CONFIGURATIONS:
+            f = world.render(name)
+            assert f.rgb.shape == (480, 640, 3) and f.depth.dtype == np.float32
+            for obj in f.objects:
+                top = obj.top_center_world()
+                u, v = project(f.intrinsics, f.camera_pose_world, top)
+                col, row = round(float(u)), round(float(v))
+                assert f.segmentation[row, col] == obj.body_id, (seed, name, obj.name)
+                p_cam = backproject(f.intrinsics, col, row, f.depth[row, col])
+                p_world = f.camera_pose_world @ np.append(p_cam, 1.0)
+                assert np.linalg.norm(p_world[:3] - top) < 0.005, (seed, name, obj.name)
+
+
+def test_a_cylinder_looks_round_from_above(cylinder_frame):
+    # The TinyRenderer draws a cylinder as a 32-sided prism: its top's outline lies within the
+    # prism's sagitta (r (1 - cos(pi / 32)) = 0.12 mm) of the true circle, i.e. within a pixel.
+    f, obj = cylinder_frame, cylinder_frame.objects[0]
+    mask = f.segmentation == obj.body_id
+    u, v = project(f.intrinsics, f.camera_pose_world, obj.top_center_world())
+    depth_m = f.camera_pose_world[2, 3] - obj.top_center_world()[2]
+    radius_px = obj.radius_m * f.intrinsics.fx / depth_m
+    rows, cols = np.indices(mask.shape)
+    r = np.hypot(cols - u, rows - v)
+    top = mask & (np.abs(f.depth - depth_m) < 0.002)  # the flat top, not the side wall
+    assert top[r < radius_px - 1.5].all()
+    assert not top[r > radius_px + 1.5].any()
+
+
+def test_cylinders_and_boxes_keep_a_2cm_gap_in_many_seeds():
+    for seed in range(40):
+        with Scene(seed=seed, n_blocks=4, sizes=MIXED_SIZES, shapes=MIXED_SHAPES) as world:
+            fps = [
+                Disc(np.array(o.position_m[:2]), o.radius_m)
+                if o.shape == "cylinder"
+                else footprint(o.position_m[:2], o.size_m[:2], o.yaw_rad)
+                for o in world.objects
+            ]
+            for i in range(len(fps)):
+                for j in range(i):
+                    assert footprint_distance(fps[i], fps[j]) >= 0.02 - 1e-12, (seed, i, j)
+
+
+def test_footprint_distance_is_exact_for_discs_and_squares():
+    square = footprint((0, 0), (0.05, 0.05), 0.0)
+    disc = Disc(np.array([0.07, 0.0]), 0.025)
+    assert footprint_distance(disc, Disc(np.array([0.0, 0.12]), 0.03)) == pytest.approx(np.hypot(0.07, 0.12) - 0.055)
+    assert footprint_distance(square, disc) == pytest.approx(0.02)
+    assert footprint_distance(disc, square) == pytest.approx(0.02)
+    corner = Disc(np.array([0.035, 0.035]), 0.01)  # nearest the square's corner (0.025, 0.025)
+    assert footprint_distance(square, corner) == pytest.approx(np.hypot(0.01, 0.01) - 0.01)
+    assert footprint_distance(square, Disc(np.array([0.01, 0.0]), 0.001)) == 0.0  # centre inside
+    assert footprint_distance(square, Disc(np.array([0.03, 0.0]), 0.01)) == 0.0  # overlapping
+
+
+def test_cylinder_true_grasps_allow_any_angle_and_have_the_projected_diameter(cylinder_frame):
+    f, obj = cylinder_frame, cylinder_frame.objects[0]
+    (truth,) = true_grasps(f.objects, f.intrinsics, f.camera_pose_world)
+    depth_m = f.camera_pose_world[2, 3] - obj.top_center_world()[2]
+    assert len(truth.grasps) == 2
+    for g in truth.grasps:
+        assert g.any_angle and g.fits_gripper and g.width_m == 0.05
+        assert g.width_px == pytest.approx(0.05 * f.intrinsics.fx / depth_m, rel=1e-3)
+    with Scene(seed=0) as world:  # boxes keep their angle
+        box_truth = true_grasps(world.objects, f.intrinsics, f.camera_pose_world)
+    assert not any(g.any_angle for t in box_truth for g in t.grasps)
+
+
+def test_detector_finds_a_centred_grasp_of_the_diameter_on_a_5cm_cylinder(cylinder_frame):
+    gf = pytest.importorskip("graspfind_cpp")
+    from graspfind.evaluate import world_pose
+
+    f, obj = cylinder_frame, cylinder_frame.objects[0]
+    grasps = gf.find_grasp(f.depth, f.rgb, camera=f.intrinsics.to_camera())
+    assert grasps, "no grasp on the cylinder"
+    top = obj.top_center_world()
+    good = [
+        g
+        for g in grasps
+        if np.linalg.norm(world_pose(g, f.camera_pose_world)[:3, 3] - top) < 0.01
+        and abs(g.width_m - 2 * obj.radius_m) <= 0.15 * 2 * obj.radius_m
+    ]
+    assert good, [(g.center, g.width_m) for g in grasps]
+    (truth,) = true_grasps(f.objects, f.intrinsics, f.camera_pose_world)
+    assert any(_matches_any_angle(g, t) for g in good for t in truth.grasps)
+
+
+def test_bad_shapes_and_cylinder_sizes_name_the_argument():
+    with pytest.raises(ValueError, match="shapes: unknown shape 'sphere'"):
+        Scene(n_blocks=1, sizes=[0.05], shapes=["sphere"])
+    with pytest.raises(ValueError, match="shapes: expected one shape or 2, got 3"):
+        Scene(n_blocks=2, shapes=["box", "cylinder", "box"])
+    with pytest.raises(ValueError, match="sizes: a cylinder's size is its diameter"):
+        Scene(n_blocks=1, sizes=[(0.05, 0.04, 0.05)], shapes="cylinder")

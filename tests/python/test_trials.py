@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from graspfind.sim import Scene
-from graspfind.trials import LIFT_M, TrialWorld, block_grasp_pose
+from graspfind.trials import LIFT_M, SCENE_KINDS, TrialWorld, block_grasp_pose, render_scene, scene_specs
 
 
 @pytest.fixture(scope="module")
@@ -23,6 +23,19 @@ def long_box():
     """One 0.12 x 0.03 x 0.04 m box: wider than the opening along x, narrow along y."""
     with Scene(seed=1, n_blocks=1, sizes=[(0.12, 0.03, 0.04)]) as scene:
         return list(scene.objects)
+
+
+@pytest.fixture(scope="module")
+def cylinder_frame():
+    """One 5 cm-diameter, 5 cm-high upright cylinder (seed 0) at qhigh."""
+    with Scene(seed=0, n_blocks=1, sizes=[0.05], shapes="cylinder") as scene:
+        return scene.render("qhigh")
+
+
+@pytest.fixture(scope="module")
+def cylinder_world(cylinder_frame):
+    with TrialWorld(cylinder_frame.objects) as world:
+        yield world
 
 
 @pytest.fixture(scope="module")
@@ -135,3 +148,48 @@ def test_evaluate_json_figures_match_its_trial_records(tmp_path):
     for f in figures.values():
         assert f["rate"] == pytest.approx(f["successes"] / f["n"])
         assert [f["low"], f["high"]] == pytest.approx(list(wilson_interval(f["successes"], f["n"])))
+
+
+@pytest.mark.parametrize("yaw_offset_rad", [0.0, 0.4, 1.1, 2.5])
+def test_grasp_across_any_diameter_of_a_cylinder_holds(cylinder_world, cylinder_frame, yaw_offset_rad):
+    obj = cylinder_frame.objects[0]
+    result = cylinder_world.run(block_grasp_pose(obj, yaw_offset_rad=yaw_offset_rad))
+    assert result.success, result
+    assert result.lifted_body_id == obj.body_id
+    assert result.opening_m == pytest.approx(2 * obj.radius_m, abs=0.003)
+
+
+def test_grasp_with_its_centre_6_cm_off_the_cylinder_fails(cylinder_world, cylinder_frame):
+    result = cylinder_world.run(block_grasp_pose(cylinder_frame.objects[0], offset_m=(0.0, 0.06)))
+    assert not result.success
+    assert result.lifted_body_id is None
+
+
+def test_detected_grasp_on_a_5cm_cylinder_is_centred_the_diameter_and_holds(cylinder_world, cylinder_frame):
+    import graspfind_cpp as gf
+
+    from graspfind.evaluate import world_pose
+
+    f, obj = cylinder_frame, cylinder_frame.objects[0]
+    grasps = gf.find_grasp(f.depth, f.rgb, camera=f.intrinsics.to_camera())
+    poses = [world_pose(g, f.camera_pose_world) for g in grasps]
+    good = [
+        pose
+        for g, pose in zip(grasps, poses)
+        if np.linalg.norm(pose[:3, 3] - obj.top_center_world()) < 0.01
+        and abs(g.width_m - 2 * obj.radius_m) <= 0.15 * 2 * obj.radius_m
+    ]
+    assert good, [(g.center, g.width_m) for g in grasps]
+    result = cylinder_world.run(good[0])
+    assert result.success, result
+    assert result.lifted_body_id == obj.body_id
+
+
+def test_evaluate_set_has_a_kind_of_three_cylinders_of_radius_2_to_3_cm():
+    assert "cylinders" in SCENE_KINDS
+    specs = [s for s in scene_specs(2 * len(SCENE_KINDS), seed=3) if s.kind == "cylinders"]
+    assert len(specs) == 2
+    for spec in specs:
+        frame = render_scene(spec)
+        assert [o.shape for o in frame.objects] == ["cylinder"] * 3
+        assert all(0.02 <= o.radius_m < 0.03 and 0.03 <= o.size_m[2] < 0.06 for o in frame.objects)
