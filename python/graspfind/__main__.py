@@ -145,7 +145,9 @@ def main(argv=None) -> int:
     d.set_defaults(run=demo)
 
     e = commands.add_parser("evaluate", help="physical trials in pybullet over a seeded set of scenes")
-    e.add_argument("--scenes", type=int, default=40, help="how many scenes (kinds cycle: ur5, mixed, many, depth_only)")
+    e.add_argument(
+        "--scenes", type=int, default=40, help="how many scenes (kinds cycle: ur5, mixed, many, depth_only, cylinders)"
+    )
     e.add_argument("--seed", type=int, default=0, help="seed of the scene set")
     e.add_argument("--n-best", type=int, default=6, help="grasps tried per scene")
     e.add_argument("--q", default="qhigh", help="named configuration the frame is rendered at")

@@ -2,7 +2,8 @@
 
 A detected grasp is correct for a block (issue 3's definition) when its centre lies within 20%
 of the block's side of the top face's centre, its jaw axis within 10 degrees of one of the top
-face's two axes, and its opening within 15% of the block's size along that axis.
+face's two axes (any axis, for a cylinder), and its opening within 15% of the block's size along
+that axis.
 """
 
 from __future__ import annotations
@@ -29,7 +30,10 @@ def matches(grasp, true_grasp) -> bool:
     off_px = math.hypot(u - true_grasp.u, v - true_grasp.v)
     return (
         off_px <= CENTER_TOLERANCE * true_grasp.width_px
-        and angle_difference_mod_pi(grasp.angle, true_grasp.angle) <= ANGLE_TOLERANCE_RAD
+        and (
+            getattr(true_grasp, "any_angle", False)  # a cylinder: every diameter is a true axis
+            or angle_difference_mod_pi(grasp.angle, true_grasp.angle) <= ANGLE_TOLERANCE_RAD
+        )
         and abs(grasp.width_px - true_grasp.width_px) <= WIDTH_TOLERANCE * true_grasp.width_px
     )
 

@@ -162,8 +162,14 @@ def contact_pairs(candidates):
 @given(frames(), st.sampled_from([0, 1]))
 def test_a_mirrored_frame_gives_the_mirrored_candidates(frame, axis):
     depth, rgb, camera = frame
-    original = gf.find_candidates(depth, rgb, camera=camera)
-    flipped = gf.find_candidates(*mirrored(depth, rgb, camera, axis))
+    # With a camera the search keeps only surfaces within max_surface_slope of the table plane,
+    # which RANSAC fits from samples whose order the mirror changes: on these noisy frames the
+    # two fits may differ in the last digits and flip a borderline surface. Opening the slope
+    # limit fully keeps every other step of the camera path under the exact mirror test.
+    config = gf.Config()
+    config.max_surface_slope = np.pi / 2
+    original = gf.find_candidates(depth, rgb, camera=camera, config=config)
+    flipped = gf.find_candidates(*mirrored(depth, rgb, camera, axis), config=config)
     expected = {}
     for pair, n in contact_pairs(original).items():
         expected[frozenset(mirror_point(p, depth.shape, axis) for p in pair)] = n

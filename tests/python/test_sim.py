@@ -264,19 +264,6 @@ def test_blocks_lie_inside_every_named_view_with_a_margin():
             assert u.min() > 10 and u.max() < 629 and v.min() > 10 and v.max() < 469, (seed, name)
 
 
-def _matches_any_angle(grasp, true_grasp):
-    """graspfind.evaluate.matches with its tolerances, except that a true grasp with any_angle (a
-    cylinder) matches on its centre and width alone."""
-    from graspfind.evaluate import ANGLE_TOLERANCE_RAD, CENTER_TOLERANCE, WIDTH_TOLERANCE, angle_difference_mod_pi
-
-    off_px = np.hypot(grasp.center[0] - true_grasp.u, grasp.center[1] - true_grasp.v)
-    return bool(
-        off_px <= CENTER_TOLERANCE * true_grasp.width_px
-        and (true_grasp.any_angle or angle_difference_mod_pi(grasp.angle, true_grasp.angle) <= ANGLE_TOLERANCE_RAD)
-        and abs(grasp.width_px - true_grasp.width_px) <= WIDTH_TOLERANCE * true_grasp.width_px
-    )
-
-
 @pytest.fixture(scope="module")
 def cylinder_frame():
     """One 5 cm-diameter, 5 cm-high upright cylinder at qhigh."""
@@ -368,7 +355,7 @@ def test_cylinder_true_grasps_allow_any_angle_and_have_the_projected_diameter(cy
 
 def test_detector_finds_a_centred_grasp_of_the_diameter_on_a_5cm_cylinder(cylinder_frame):
     gf = pytest.importorskip("graspfind_cpp")
-    from graspfind.evaluate import world_pose
+    from graspfind.evaluate import matches, world_pose
 
     f, obj = cylinder_frame, cylinder_frame.objects[0]
     grasps = gf.find_grasp(f.depth, f.rgb, camera=f.intrinsics.to_camera())
@@ -382,7 +369,7 @@ def test_detector_finds_a_centred_grasp_of_the_diameter_on_a_5cm_cylinder(cylind
     ]
     assert good, [(g.center, g.width_m) for g in grasps]
     (truth,) = true_grasps(f.objects, f.intrinsics, f.camera_pose_world)
-    assert any(_matches_any_angle(g, t) for g in good for t in truth.grasps)
+    assert any(matches(g, t) for g in good for t in truth.grasps)
 
 
 def test_bad_shapes_and_cylinder_sizes_name_the_argument():
