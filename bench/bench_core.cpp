@@ -307,8 +307,10 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
         stages.push_back({{"stage", name}, {"timing", to_json(t)}});
         return t;
     };
-    stage("depth_gradient", [&] { gradient = gf::depth_gradient(depth, false); });
-    stage("label_objects", [&] { objects = gf::label_objects(depth, rgb, config); });
+    // The stages write into kept planes, as find_grasp does with its Workspace.
+    cv::Mat1b object_mask;
+    stage("depth_gradient", [&] { gf::depth_gradient(depth, gradient, false); });
+    stage("label_objects", [&] { gf::label_objects(depth, rgb, config, objects, object_mask); });
     stage("search_pairs", [&] { candidates = gf::search_pairs(depth, gradient, objects, camera, config); });
     stage("similarity_for+score_candidates", [&] {
         similarity = gf::similarity_for(candidates, camera, config);

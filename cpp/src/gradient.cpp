@@ -167,11 +167,17 @@ void zero_row(Gradient& g, int r) {
 
 Gradient depth_gradient(const DepthView& depth, bool with_direction) {
     Gradient g;
+    depth_gradient(depth, g, with_direction);
+    return g;
+}
+
+void depth_gradient(const DepthView& depth, Gradient& g, bool with_direction) {
+    // create() keeps a plane's buffer when its size and type already match.
+    g.gx.create(depth.rows, depth.cols);
+    g.gy.create(depth.rows, depth.cols);
+    g.magnitude.create(depth.rows, depth.cols);
     if (!depth.empty() && depth.rows >= 3 && depth.cols >= 3 && rows_are_contiguous(depth)) {
         // Every pixel is written below: the planes need no zeroing first.
-        g.gx.create(depth.rows, depth.cols);
-        g.gy.create(depth.rows, depth.cols);
-        g.magnitude.create(depth.rows, depth.cols);
         zero_row(g, 0);
         zero_row(g, depth.rows - 1);
         for (int r = 1; r + 1 < depth.rows; ++r) {
@@ -184,28 +190,30 @@ Gradient depth_gradient(const DepthView& depth, bool with_direction) {
             gradient_contiguous<double>(depth, g);
         }
     } else {
-        g.gx = cv::Mat1f(depth.rows, depth.cols, 0.0f);
-        g.gy = cv::Mat1f(depth.rows, depth.cols, 0.0f);
-        g.magnitude = cv::Mat1f(depth.rows, depth.cols, 0.0f);
+        g.gx.setTo(0.0f);
+        g.gy.setTo(0.0f);
+        g.magnitude.setTo(0.0f);
         if (depth.type == DepthType::float32) {
             gradient_strided<float>(depth, g);
         } else {
             gradient_strided<double>(depth, g);
         }
     }
-    if (with_direction) {
-        g.direction = cv::Mat1f(depth.rows, depth.cols, 0.0f);
-        for (int r = 0; r < depth.rows; ++r) {
-            const float* gx = g.gx.ptr<float>(r);
-            const float* gy = g.gy.ptr<float>(r);
-            const float* mag = g.magnitude.ptr<float>(r);
-            float* dir = g.direction.ptr<float>(r);
-            for (int c = 0; c < depth.cols; ++c) {
-                if (mag[c] > 0.0f) dir[c] = std::atan2(gy[c], gx[c]);
-            }
+    if (!with_direction) {
+        g.direction.release();
+        return;
+    }
+    g.direction.create(depth.rows, depth.cols);
+    g.direction.setTo(0.0f);
+    for (int r = 0; r < depth.rows; ++r) {
+        const float* gx = g.gx.ptr<float>(r);
+        const float* gy = g.gy.ptr<float>(r);
+        const float* mag = g.magnitude.ptr<float>(r);
+        float* dir = g.direction.ptr<float>(r);
+        for (int c = 0; c < depth.cols; ++c) {
+            if (mag[c] > 0.0f) dir[c] = std::atan2(gy[c], gx[c]);
         }
     }
-    return g;
 }
 
 }  // namespace graspfind

@@ -51,6 +51,11 @@ class ColorTest {
 public:
     explicit ColorTest(const Config& config) : config_(config) {
         for (int max = 0; max < 256; ++max) darkest_[static_cast<std::size_t>(max)] = darkest_passing(max);
+        min_chroma_ = 256;
+        for (int max = 0; max < 256; ++max) {
+            const int darkest = darkest_[static_cast<std::size_t>(max)];
+            if (darkest >= 0) min_chroma_ = std::min(min_chroma_, max - darkest);
+        }
         for (const HueRange& range : config.object_hues) {
             bounds_.push_back(static_cast<float>(range.lo_deg));
             bounds_.push_back(static_cast<float>(range.hi_deg));
@@ -77,6 +82,10 @@ public:
                            [&](const HueRange& range) { return in_hue_range(hue, range); });
     }
 
+    // No pixel whose brightest and darkest channels differ by less than this passes (a necessary
+    // condition: a passing pixel has min <= darkest_[max], so max - min >= max - darkest_[max]).
+    int min_chroma() const { return min_chroma_; }
+
 private:
     // is_object_color's value and saturation tests, with its arithmetic.
     bool value_and_saturation_pass(int max, int min) const {
@@ -101,8 +110,55 @@ private:
 
     const Config& config_;
     std::array<int, 256> darkest_{};
+    int min_chroma_ = 256;
     std::vector<float> bounds_;
 };
+
+// One row of packed RGB: m[c] = 1 where max - min >= min_chroma, else 0. Branch-free, so the
+// compiler vectorizes it; most pixels of a scene (table, background) fail it.
+template <typename = void>
+void chroma_at_least(const std::uint8_t* p, int cols, int min_chroma, std::uint8_t* m) {
+    for (int c = 0; c < cols; ++c) {
+        const int r = p[3 * c], g = p[3 * c + 1], b = p[3 * c + 2];
+        const int hi = std::max(r, std::max(g, b)), lo = std::min(r, std::min(g, b));
+        m[c] = static_cast<std::uint8_t>(hi - lo >= min_chroma);
+    }
+}
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+__attribute__((target("avx2"))) void chroma_at_least_avx2(const std::uint8_t* p, int cols, int min_chroma,
+                                                          std::uint8_t* m) {
+    chroma_at_least<>(p, cols, min_chroma, m);
+}
+bool have_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2");
+    return yes;
+}
+#endif
+
+// The colour mask of one packed RGB row: the cheap necessary test on every pixel, the exact one
+// only inside the eight-pixel words where some pixel passed it.
+void color_row(const std::uint8_t* p, int cols, const ColorTest& is_object, std::uint8_t* m) {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    if (have_avx2()) {
+        chroma_at_least_avx2(p, cols, is_object.min_chroma(), m);
+    } else {
+        chroma_at_least<>(p, cols, is_object.min_chroma(), m);
+    }
+#else
+    chroma_at_least<>(p, cols, is_object.min_chroma(), m);
+#endif
+    for (int c = 0; c < cols; c += 8) {
+        const int end = std::min(cols, c + 8);
+        if (end - c == 8) {
+            std::uint64_t word;
+            std::memcpy(&word, m + c, sizeof word);
+            if (word == 0) continue;
+        }
+        for (int k = c; k < end; ++k) {
+            if (m[k]) m[k] = is_object(p[3 * k], p[3 * k + 1], p[3 * k + 2]) ? 1 : 0;
+        }
+    }
+}
 
 }  // namespace
 
@@ -216,14 +272,20 @@ ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
 }
 
 ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Config& config) {
-    cv::Mat1b mask(depth.rows, depth.cols, std::uint8_t{0});
+    ObjectLabels out;
+    cv::Mat1b mask;
+    label_objects(depth, rgb, config, out, mask);
+    return out;
+}
+
+void label_objects(const DepthView& depth, const RgbView& rgb, const Config& config, ObjectLabels& out,
+                   cv::Mat1b& mask) {
+    mask.create(depth.rows, depth.cols);  // every branch below writes every pixel
     if (resolved_object_test(config, rgb) == ObjectTest::color) {
         const ColorTest is_object(config);
         if (rgb.col_stride == 3 && rgb.channel_stride == 1) {
             for (int r = 0; r < depth.rows; ++r) {
-                const std::uint8_t* p = rgb.data + r * rgb.row_stride;
-                auto* m = mask.ptr<std::uint8_t>(r);
-                for (int c = 0; c < depth.cols; ++c, p += 3) m[c] = is_object(p[0], p[1], p[2]) ? 1 : 0;
+                color_row(rgb.data + r * rgb.row_stride, depth.cols, is_object, mask.ptr<std::uint8_t>(r));
             }
         } else {
             for (int r = 0; r < depth.rows; ++r) {
@@ -246,10 +308,12 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
                     m[c] = valid_depth(z) && in_front ? 1 : 0;
                 }
             }
+        } else {
+            mask.setTo(0);
         }
     }
 
-    ObjectLabels out;
+    out.count = 0;
     // cv::connectedComponents labels exactly as cv::connectedComponentsWithStats (the same
     // labeller, without the statistics, which cost six times the labelling in OpenCV 4.6);
     // the areas are counted here, visiting only the object pixels.
@@ -265,7 +329,6 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
     if (out.count + 1 < n) {  // else every component is kept and the labels are already 0..count
         for_each_object_pixel(mask, out.labels, [&](int& label) { label = renumber[static_cast<std::size_t>(label)]; });
     }
-    return out;
 }
 
 }  // namespace graspfind

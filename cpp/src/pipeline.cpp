@@ -36,14 +36,23 @@ void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optiona
     resolved_object_test(config, rgb);  // throws when colour is asked for without rgb
 }
 
+Workspace& thread_workspace() {
+    thread_local Workspace workspace;
+    return workspace;
+}
+
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best) {
-    check_inputs(depth, rgb, camera, config);
-    if (n_best < 1) throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
-    const Gradient gradient = depth_gradient(depth, false);
-    const ObjectLabels objects = label_objects(depth, rgb, config);
-    const std::vector<Candidate> candidates =
-        search_pairs(depth, gradient, objects, camera, config, support_for_search(depth, camera, config));
+    return find_grasp(depth, rgb, camera, config, n_best, thread_workspace());
+}
+
+std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                              const Config& config, int n_best, Workspace& workspace) {
+    if (n_best < 1) {
+        check_inputs(depth, rgb, camera, config);
+        throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
+    }
+    const std::vector<Candidate> candidates = find_candidates(depth, rgb, camera, config, workspace);
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);

@@ -187,6 +187,22 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
             double n1u, n1v;
             if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
             const double z1 = depth.at(r, c);
+            // (The checks before the walk only reject, so the cheapest run first.)
+            // Start only on the near side of the step: within two pixels outward the depth must
+            // be farther, else p1 lies on the background side of the edge. (Two: a pixel step
+            // along a slanted normal can land on the band's other near-side pixel.)
+            {
+                const double dom = std::max(std::abs(n1u), std::abs(n1v));
+                bool near_side = false;
+                for (int k = 1; k <= 2 && !near_side; ++k) {
+                    const int u = static_cast<int>(std::lround(c + k * n1u / dom));
+                    const int v = static_cast<int>(std::lround(r + k * n1v / dom));
+                    if (u < 0 || v < 0 || u >= cols || v >= rows) break;
+                    const double z_out = depth.at(v, u);
+                    near_side = valid_depth(z_out) && z_out - z1 > config.flatness_tolerance_m;
+                }
+                if (!near_side) continue;
+            }
             const Limits limits = limits_at(z1, camera, config, diagonal_px);
             if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, step_normal)) continue;
             // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
@@ -204,22 +220,6 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
             const double su = walk.x() / dominant, sv = walk.y() / dominant;
             const double step_px = 1.0 / dominant;
             const int max_steps = static_cast<int>(limits.max_px / step_px);
-
-            // Start only on the near side of the step: within two pixels outward the depth must
-            // be farther, else p1 lies on the background side of the edge. (Two: a pixel step
-            // along a slanted normal can land on the band's other near-side pixel.)
-            {
-                const double dom = std::max(std::abs(n1u), std::abs(n1v));
-                bool near_side = false;
-                for (int k = 1; k <= 2 && !near_side; ++k) {
-                    const int u = static_cast<int>(std::lround(c + k * n1u / dom));
-                    const int v = static_cast<int>(std::lround(r + k * n1v / dom));
-                    if (u < 0 || v < 0 || u >= cols || v >= rows) break;
-                    const double z_out = depth.at(v, u);
-                    near_side = valid_depth(z_out) && z_out - z1 > config.flatness_tolerance_m;
-                }
-                if (!near_side) continue;
-            }
 
             LineFit fit;
             fit.add(0.0, 1.0 / z1);
@@ -314,10 +314,16 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
 
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config) {
+    return find_candidates(depth, rgb, camera, config, thread_workspace());
+}
+
+std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                                       const Config& config, Workspace& workspace) {
     check_inputs(depth, rgb, camera, config);
-    const Gradient gradient = depth_gradient(depth, false);
-    const ObjectLabels objects = label_objects(depth, rgb, config);
-    return search_pairs(depth, gradient, objects, camera, config, support_for_search(depth, camera, config));
+    depth_gradient(depth, workspace.gradient, false);
+    label_objects(depth, rgb, config, workspace.objects, workspace.object_mask);
+    return search_pairs(depth, workspace.gradient, workspace.objects, camera, config,
+                        support_for_search(depth, camera, config));
 }
 
 }  // namespace graspfind

@@ -23,6 +23,11 @@ struct Gradient {
 // per-pixel atan2 and leaves `direction` empty.
 Gradient depth_gradient(const DepthView& depth, bool with_direction = true);
 
+// The same into `out`, reusing its planes' buffers when their size already matches (a caller
+// that keeps one Gradient across frames of one size allocates nothing after the first).
+// The planes are overwritten in place, so `out` must not share them with anything still read.
+void depth_gradient(const DepthView& depth, Gradient& out, bool with_direction = true);
+
 //! Whether a depth reading is usable: finite and positive.
 inline bool valid_depth(double z) {
     return z > 0.0 && z < 1e30;

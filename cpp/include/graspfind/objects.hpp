@@ -34,6 +34,11 @@ struct ObjectLabels {
 };
 ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Config& config);
 
+// The same into `out`, with `mask` (the 0/1 object mask) as scratch: both keep their buffers
+// when their size already matches, so a caller that keeps them across frames allocates nothing.
+void label_objects(const DepthView& depth, const RgbView& rgb, const Config& config, ObjectLabels& out,
+                   cv::Mat1b& mask);
+
 //! The object test actually used: `automatic` resolved by whether an RGB image is given.
 ObjectTest resolved_object_test(const Config& config, const RgbView& rgb);
 

@@ -2,6 +2,8 @@
 // single stage: input checks, the grasps' metric width and 3-D pose, and the flat array form.
 #pragma once
 
+#include "graspfind/gradient.hpp"
+#include "graspfind/objects.hpp"
 #include "graspfind/types.hpp"
 
 #include <Eigen/Core>
@@ -18,10 +20,27 @@ namespace graspfind {
 void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                   const Config& config);
 
+// The image-sized planes the pipeline writes on every frame: the gradient, the object mask and
+// the object labels (about 6 MB at 640x480). Kept from one call to the next they are allocated
+// once, not touched fresh (page-faulted) on every frame. One Workspace serves one call at a
+// time: give each thread its own.
+struct Workspace {
+    Gradient gradient;
+    cv::Mat1b object_mask;
+    ObjectLabels objects;
+};
+
+// The calling thread's own Workspace, kept for the thread's lifetime (thread_local, so calls
+// from different threads never share one). What the overloads without a Workspace use.
+Workspace& thread_workspace();
+
 // The n_best best grasps of the frame, best first. With a camera each grasp also has width_m
 // and pose (camera frame). All-invalid depth gives no grasps, not an error.
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best = 6);
+//! The same, with the caller's Workspace (results identical).
+std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                              const Config& config, int n_best, Workspace& workspace);
 
 // The grasp's pose in the camera frame: origin at the 3-D midpoint of the two contacts,
 // z the approach direction (into the surface along its normal, estimated from the depths

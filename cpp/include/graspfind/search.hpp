@@ -29,6 +29,8 @@
 
 namespace graspfind {
 
+struct Workspace;  // pipeline.hpp
+
 //! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
 double grasp_angle(double du, double dv);
 
@@ -43,7 +45,10 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& grad
 SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config);
 
 // The whole stage from the images: gradient, object labels, search.
+// The planes live in the calling thread's workspace (pipeline.hpp), or in the one given.
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config);
+std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                                       const Config& config, Workspace& workspace);
 
 }  // namespace graspfind
