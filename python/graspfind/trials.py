@@ -29,6 +29,7 @@ import numpy as np
 import pybullet as p
 
 from .sim import ur5_model
+from .sim.client import DirectClient
 from .sim.scene import BLOCK_MASS_KG, TABLE_SIZE_M, TABLE_TOP_Z_M, block_shapes
 
 TIME_STEP_S = 1.0 / 240.0
@@ -100,7 +101,7 @@ def _orthonormal(R):
     return R
 
 
-class TrialWorld:
+class TrialWorld(DirectClient):
     """A pybullet client of its own on which grasps are tried against a scene's objects.
 
     objects: the SceneObjects of a Frame (or Scene.objects); only their shapes, poses and sizes
@@ -111,18 +112,7 @@ class TrialWorld:
         self.objects = list(objects)
         self.table_top_z_m = float(table_top_z_m)
         self.closing_force_n = float(closing_force_n)
-        self.client = p.connect(p.DIRECT)
-
-    def close(self):
-        if self.client is not None and self.client >= 0:
-            p.disconnect(physicsClientId=self.client)
-        self.client = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc_info):
-        self.close()
+        super().__init__()
 
     # --- building -------------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ import pybullet as p
 
 from . import ur5_model
 from .camera import Intrinsics
+from .client import DirectClient
 from .configurations import CONFIGURATIONS
 from .frame import Frame, SceneObject
 from .placement import sample_placements
@@ -79,7 +80,7 @@ def block_shapes(client, shape, size_m, rgba):
     )
 
 
-class Scene:
+class Scene(DirectClient):
     """The world. Use as a context manager, or call close() to disconnect."""
 
     def __init__(
@@ -114,7 +115,7 @@ class Scene:
         self.colors = [_color(colors[i % len(colors)]) for i in range(n_blocks)]
         self.width, self.height, self.fov_deg = int(width), int(height), float(fov_deg)
         self.near_m, self.far_m, self.shadows = float(near_m), float(far_m), bool(shadows)
-        self.client = p.connect(p.DIRECT)
+        super().__init__()
         try:
             self._build(seed, area_half_extents_m, min_gap_m)
         except Exception:
@@ -241,14 +242,3 @@ class Scene:
             joint_positions_rad=self.q_rad.copy(),
             table_top_z_m=TABLE_TOP_Z_M,
         )
-
-    def close(self):
-        if self.client is not None and self.client >= 0:
-            p.disconnect(physicsClientId=self.client)
-        self.client = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc_info):
-        self.close()
