@@ -41,7 +41,7 @@ def grasp_record(grasp, camera_pose_world) -> dict:
 def demo(args: argparse.Namespace) -> int:
     import graspfind_cpp as gf
 
-    from .draw import draw_grasps, write_png
+    from .draw import draw_grasps, stages_picture, write_png
     from .evaluate import correct_per_object
     from .sim import Scene, true_grasps
 
@@ -56,8 +56,11 @@ def demo(args: argparse.Namespace) -> int:
     document = {"configuration": args.q, "seed": args.seed, "grasps": records}
     (out / "grasps.json").write_text(json.dumps(document, indent=2))
     write_png(out / "overlay.png", draw_grasps(frame.rgb, grasps))
+    write_png(out / "stages.png", stages_picture(frame.depth, frame.rgb, camera, n_best=args.n_best))
 
-    print(f"{len(grasps)} grasps at {args.q} (seed {args.seed}); wrote {out / 'grasps.json'} and {out / 'overlay.png'}")
+    print(
+        f"{len(grasps)} grasps at {args.q} (seed {args.seed}); wrote grasps.json, overlay.png and stages.png in {out}"
+    )
     print(f"{'#':>2} {'u':>7} {'v':>7} {'angle':>6} {'width mm':>8} {'score':>7} {'obj':>3}   world x, y, z (m)")
     for i, (g, r) in enumerate(zip(grasps, records)):
         x, y, z = np.asarray(r["pose_world"])[:3, 3]

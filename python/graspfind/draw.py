@@ -79,3 +79,40 @@ def write_png(path, image: np.ndarray) -> Path:
     path = Path(path)
     path.write_bytes(png)
     return path
+
+
+def _tile(panels, cols: int = 2) -> np.ndarray:
+    h, w, _ = panels[0].shape
+    rows = (len(panels) + cols - 1) // cols
+    out = np.full((rows * h + (rows - 1) * 4, cols * w + (cols - 1) * 4, 3), 255, np.uint8)
+    for i, panel in enumerate(panels):
+        r, c = divmod(i, cols)
+        out[r * (h + 4) : r * (h + 4) + h, c * (w + 4) : c * (w + 4) + w] = panel
+    return out
+
+
+def stages_picture(depth: np.ndarray, rgb: np.ndarray, camera=None, config=None, n_best: int = 6) -> np.ndarray:
+    """The four stages side by side, as the report showed them while debugging: the gradient
+    magnitude (white at the edge threshold and above), every candidate of the search, the
+    candidates that survive suppression ranked by score (up to 20, the report's "score list"),
+    and the n_best grasps; cropped to the part of the frame with candidates."""
+    import graspfind_cpp as gf
+
+    config = config or gf.Config()
+    magnitude = gf.depth_gradient(depth).magnitude
+    grey = (np.clip(magnitude / config.edge_threshold, 0, 1) * 255).astype(np.uint8)
+    candidates = gf.find_candidates(depth, rgb, camera=camera, config=config)
+    scores = gf.score_candidates(candidates, camera=camera, config=config)
+    ranked = gf.select_best(candidates, scores, camera=camera, config=config, n_best=20)
+    best = gf.select_best(candidates, scores, camera=camera, config=config, n_best=n_best)
+    base = rgb if rgb is not None else depth_picture(depth)
+    panels = [np.repeat(grey[:, :, None], 3, axis=2), draw_grasps(base, candidates), draw_grasps(base, ranked)]
+    panels.append(draw_grasps(base, best))
+    if candidates:
+        us = np.array([c.center[0] for c in candidates])
+        vs = np.array([c.center[1] for c in candidates])
+        margin = 60
+        u0, u1 = max(int(us.min()) - margin, 0), min(int(us.max()) + margin, depth.shape[1])
+        v0, v1 = max(int(vs.min()) - margin, 0), min(int(vs.max()) + margin, depth.shape[0])
+        panels = [p[v0:v1, u0:u1] for p in panels]
+    return _tile(panels)
