@@ -56,6 +56,304 @@ Limits limits_at(double z, const std::optional<Camera>& camera, const Config& co
     return l;
 }
 
+// The plane of the surface beside an edge, in the camera frame.
+struct Plane {
+    Eigen::Vector3d normal, point;
+};
+
+// One run of the search over a frame: the inputs, the constants derived from them, and the
+// tests a pair must pass, each a method; from_edge() walks from one edge pixel.
+class PairSearch {
+public:
+    PairSearch(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
+               const std::optional<Camera>& camera, const Config& config, const SupportPlane& support)
+        : depth_(depth),
+          gradient_(gradient),
+          objects_(objects),
+          camera_(camera),
+          config_(config),
+          rows_(depth.rows),
+          cols_(depth.cols),
+          threshold_(static_cast<float>(config.edge_threshold)),
+          cone_sine_(std::sin(std::atan(config.friction_coef))),
+          diagonal_px_(std::hypot(depth.rows, depth.cols)),
+          min_cos_to_support_(std::cos(config.max_surface_slope)) {
+        // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
+        // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
+        if (camera && support.found) {
+            const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
+                                    support.a * camera->cx + support.b * camera->cy + support.c);
+            if (n.norm() > 0.0) support_normal_ = n.normalized();
+        }
+    }
+
+    std::vector<Candidate> run() const {
+        std::vector<Candidate> out;
+        for (int r = 1; r + 1 < rows_; ++r) {
+            const float* mag_row = gradient_.magnitude.ptr<float>(r);
+            for (int c = 1; c + 1 < cols_; ++c) {
+                if (!(mag_row[c] >= threshold_)) continue;
+                if (auto cand = from_edge(r, c)) out.push_back(*cand);
+            }
+        }
+        return out;
+    }
+
+private:
+    // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
+    // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
+    // the normal is the sum of the gradients within 2 pixels that agree with (gx0, gy0), the
+    // pixel's own gradient or, where the walk ends, the direction expected there. False when
+    // no gradient there agrees.
+    bool normal_at(int r, int c, double gx0, double gy0, double& nu, double& nv) const {
+        double sx = 0.0, sy = 0.0;
+        for (int y = std::max(0, r - 2); y <= std::min(rows_ - 1, r + 2); ++y) {
+            const float* gx = gradient_.gx.ptr<float>(y);
+            const float* gy = gradient_.gy.ptr<float>(y);
+            for (int x = std::max(0, c - 2); x <= std::min(cols_ - 1, c + 2); ++x) {
+                if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
+                    sx += gx[x];
+                    sy += gy[x];
+                }
+            }
+        }
+        const double m = std::hypot(sx, sy);
+        if (!(m > 0.0)) return false;
+        nu = sx / m;
+        nv = -sy / m;
+        return true;
+    }
+
+    //! normal_at, expecting the outward pixel normal (nu, nv): the signature on_straight_edge takes.
+    bool step_normal(int r, int c, double nu, double nv, double& mu, double& mv) const {
+        return normal_at(r, c, nu, -nv, mu, mv);
+    }
+
+    // Where the top face turns into a side face (a crease: a tilted camera sees no depth step
+    // there), the side face's depth gradient is no normal of the crease. But the inverse depth of
+    // two planes differs by an affine function of the pixel that vanishes on their crease, so its
+    // gradient is the crease's normal in the image, exactly. Outward: where the surface falls away.
+    bool crease_normal(const Plane& top, int r, int c, double& nu, double& nv) const {
+        const double d = top.normal.dot(top.point);
+        auto excess = [&](int y, int x, double& e) {
+            const double z = depth_.at(y, x);
+            if (!valid_depth(z)) return false;
+            const Eigen::Vector3d ray((x - camera_->cx) / camera_->fx, (y - camera_->cy) / camera_->fy, 1.0);
+            e = 1.0 / z - top.normal.dot(ray) / d;
+            return true;
+        };
+        double left, right, up, down;
+        if (!excess(r, c - 1, left) || !excess(r, c + 1, right) || !excess(r - 1, c, up) || !excess(r + 1, c, down)) {
+            return false;
+        }
+        const double eu = (right - left) / 2.0, ev = (down - up) / 2.0;
+        const double m = std::hypot(eu, ev);
+        if (!(m > 0.0)) return false;
+        nu = -eu / m;
+        nv = -ev / m;
+        return true;
+    }
+
+    // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
+    // pad needs: at half that length along the edge on both sides the normal still agrees.
+    // This rejects box corners, whose smoothed normal points along the diagonal. `normal_of`
+    // gives the normal at a pixel, given the one expected there.
+    template <typename NormalOf>
+    bool on_straight_edge(int r, int c, double nu, double nv, double half_length_px, const NormalOf& normal_of) const {
+        for (const double side : {-1.0, 1.0}) {
+            const int x = static_cast<int>(std::lround(c - side * nv * half_length_px));
+            const int y = static_cast<int>(std::lround(r + side * nu * half_length_px));
+            if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_) return false;
+            double mu, mv;
+            if (!normal_of(y, x, nu, nv, mu, mv) || angle_between(mu, mv, nu, nv) > config_.antipodal_tolerance) {
+                return false;
+            }
+        }
+        return true;
+    }
+
+    // Start only on the near side of the step: within two pixels outward the depth must be
+    // farther, else p1 lies on the background side of the edge. (Two: a pixel step along a
+    // slanted normal can land on the band's other near-side pixel.)
+    bool on_near_side(int r, int c, double n1u, double n1v, double z1) const {
+        const double dom = std::max(std::abs(n1u), std::abs(n1v));
+        for (int k = 1; k <= 2; ++k) {
+            const int u = static_cast<int>(std::lround(c + k * n1u / dom));
+            const int v = static_cast<int>(std::lround(r + k * n1v / dom));
+            if (u < 0 || v < 0 || u >= cols_ || v >= rows_) return false;
+            const double z_out = depth_.at(v, u);
+            if (valid_depth(z_out) && z_out - z1 > config_.flatness_tolerance_m) return true;
+        }
+        return false;
+    }
+
+    // With a camera, the checks run in the plane of the surface beside p1 (through its normal a
+    // few pixels inward): under perspective the image of a square is no square, and the report's
+    // image-angle tests would reject the far side of every tilted box. Without a camera, or
+    // where that plane is not found, they run in the image, as in the report.
+    std::optional<Plane> surface_beside(int r, int c, double n1u, double n1v) const {
+        if (!camera_) return std::nullopt;
+        constexpr double kInsetPx = 4.0;
+        const int au = static_cast<int>(std::lround(c - n1u * kInsetPx));
+        const int av = static_cast<int>(std::lround(r - n1v * kInsetPx));
+        const auto normal = surface_normal(depth_, *camera_, au, av);
+        const auto point = point_at(depth_, *camera_, au, av);
+        if (!normal || !point) return std::nullopt;
+        return Plane{*normal, *point};
+    }
+
+    //! The unit direction from pixel a to pixel b, in the plane or in the image.
+    std::optional<Eigen::Vector3d> direction(const std::optional<Plane>& plane, const Eigen::Vector2d& a,
+                                             const Eigen::Vector2d& b) const {
+        if (!plane) return Eigen::Vector3d(b.x() - a.x(), b.y() - a.y(), 0.0).normalized();
+        const auto pa = ray_plane(*camera_, a, plane->normal, plane->point);
+        const auto pb = ray_plane(*camera_, b, plane->normal, plane->point);
+        if (!pa || !pb || !((*pb - *pa).norm() > 0.0)) return std::nullopt;
+        return Eigen::Vector3d((*pb - *pa).normalized());
+    }
+
+    // The midpoint may fall between pixels: read all the pixels it touches, so a mirrored image
+    // gives the mirrored answer (rounding halves would not). False when it is on no object.
+    bool place_on_object(Candidate& cand, double z_fallback) const {
+        const int u0 = static_cast<int>(std::floor(cand.center.x()));
+        const int v0 = static_cast<int>(std::floor(cand.center.y()));
+        const int u1 = static_cast<int>(std::ceil(cand.center.x()));
+        const int v1 = static_cast<int>(std::ceil(cand.center.y()));
+        cand.object_id = objects_.labels(v0, u0);
+        double z_sum = 0.0;
+        int z_count = 0;
+        for (const auto& [pu, pv] : {std::pair{u0, v0}, std::pair{u1, v0}, std::pair{u0, v1}, std::pair{u1, v1}}) {
+            if (objects_.labels(pv, pu) != cand.object_id) cand.object_id = 0;
+            const double z = depth_.at(pv, pu);
+            if (valid_depth(z)) {
+                z_sum += z;
+                ++z_count;
+            }
+        }
+        if (cand.object_id == 0) return false;
+        cand.depth = z_count > 0 ? z_sum / z_count : z_fallback;
+        return true;
+    }
+
+    // The pair that starts at edge pixel (r, c), if any.
+    std::optional<Candidate> from_edge(int r, int c) const {
+        double n1u, n1v;
+        if (!normal_at(r, c, gradient_.gx(r, c), gradient_.gy(r, c), n1u, n1v)) return std::nullopt;
+        const double z1 = depth_.at(r, c);
+        // The checks before the walk only reject, so the cheapest run first.
+        if (!on_near_side(r, c, n1u, n1v, z1)) return std::nullopt;
+        const Limits limits = limits_at(z1, camera_, config_, diagonal_px_);
+        const auto step = [this](int y, int x, double nu, double nv, double& mu, double& mv) {
+            return step_normal(y, x, nu, nv, mu, mv);
+        };
+        if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, step)) return std::nullopt;
+        // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
+        // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
+        const Eigen::Vector2d p1(c, r), inward(-n1u, -n1v), tangent1(-n1v, n1u);
+        const std::optional<Plane> plane = surface_beside(r, c, n1u, n1v);
+        if (plane && support_normal_ && std::abs(plane->normal.dot(*support_normal_)) < min_cos_to_support_) {
+            return std::nullopt;
+        }
+        Eigen::Vector2d walk = inward;
+        if (plane) {
+            if (const auto d = perpendicular_in_plane(*camera_, p1, tangent1, inward, plane->normal, plane->point)) {
+                walk = *d;
+            }
+        }
+        const double dominant = std::max(std::abs(walk.x()), std::abs(walk.y()));
+        const double su = walk.x() / dominant, sv = walk.y() / dominant;
+        const double step_px = 1.0 / dominant;
+        const int max_steps = static_cast<int>(limits.max_px / step_px);
+
+        LineFit fit;
+        fit.add(0.0, 1.0 / z1);
+        int last_u = c, last_v = r;
+        for (int k = 1; k <= max_steps + 1; ++k) {
+            const int u = static_cast<int>(std::lround(c + su * k));
+            const int v = static_cast<int>(std::lround(r + sv * k));
+            if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return std::nullopt;
+            const double z = depth_.at(v, u);
+            if (!valid_depth(z)) return std::nullopt;  // the span would cross a hole
+            const double s = k * step_px;
+            const double predicted = fit.depth_at(s);
+            if (std::abs(z - predicted) <= config_.flatness_tolerance_m) {
+                if (k > max_steps) return std::nullopt;  // still on the surface past the maximum opening
+                fit.add(s, 1.0 / z);
+                last_u = u;
+                last_v = v;
+                continue;
+            }
+            if (z < predicted) return std::nullopt;  // something in front of the surface
+            return partner(r, c, n1u, n1v, z1, limits, plane, tangent1, u, v, last_u, last_v, su, sv, k);
+        }
+        return std::nullopt;
+    }
+
+    // The surface fell away at (u, v) on step k: (last_u, last_v) is the partner p2, if the
+    // normal there is opposite to p1's and both contacts pass the physics.
+    std::optional<Candidate> partner(int r, int c, double n1u, double n1v, double z1, const Limits& limits,
+                                     const std::optional<Plane>& plane, const Eigen::Vector2d& tangent1, int u, int v,
+                                     int last_u, int last_v, double su, double sv, int k) const {
+        // At a step edge the normal is read where the depth changes, at (u, v), expecting it
+        // opposite to p1's; a diagonal walk can step over the edge's one-pixel outer band, so
+        // look around (u, v) for it. At a crease (no step edge there) it is read one pixel
+        // further, on the side face, from the planes' inverse-depth difference.
+        bool step_edge = false;
+        for (int y = v - 1; y <= v + 1; ++y)
+            for (int x = u - 1; x <= u + 1; ++x) step_edge = step_edge || gradient_.magnitude(y, x) >= threshold_;
+        const bool crease = plane && !step_edge;
+        const int cu = static_cast<int>(std::lround(c + su * (k + 1)));
+        const int cv = static_cast<int>(std::lround(r + sv * (k + 1)));
+        if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return std::nullopt;
+        const auto partner_normal = [&](int y, int x, double nu, double nv, double& mu, double& mv) {
+            return crease ? crease_normal(*plane, y, x, mu, mv) : normal_at(y, x, nu, -nv, mu, mv);
+        };
+        double n2u, n2v;
+        if (!(crease ? crease_normal(*plane, cv, cu, n2u, n2v) : normal_at(v, u, -n1u, n1v, n2u, n2v)) ||
+            n2u * n1u + n2v * n1v >= 0.0) {
+            return std::nullopt;
+        }
+        const double du = last_u - c, dv = last_v - r;
+        const double width = std::hypot(du, dv);
+        if (width < limits.min_px || width > limits.max_px || width <= 0.0) return std::nullopt;
+        // Antipodal: the two edges parallel within antipodal_tolerance. Friction: the closing
+        // line within the cone around each contact normal, i.e. at most sin(cone) along either edge.
+        const Eigen::Vector2d p1(c, r), q(u, v), p2(last_u, last_v);
+        const auto edge1 = direction(plane, p1, p1 + tangent1);
+        const auto edge2 = direction(plane, q, q + Eigen::Vector2d(-n2v, n2u));
+        const auto closing = direction(plane, p1, p2);
+        if (!edge1 || !edge2 || !closing) return std::nullopt;
+        if (std::acos(std::min(1.0, std::abs(edge1->dot(*edge2)))) > config_.antipodal_tolerance) return std::nullopt;
+        if (std::abs(closing->dot(*edge1)) > cone_sine_ || std::abs(closing->dot(*edge2)) > cone_sine_) {
+            return std::nullopt;
+        }
+        if (!on_straight_edge(crease ? cv : v, crease ? cu : u, n2u, n2v, limits.contact_px / 2, partner_normal)) {
+            return std::nullopt;
+        }
+
+        Candidate cand;
+        cand.p1 = {c, r};
+        cand.p2 = {last_u, last_v};
+        cand.center = {(c + last_u) / 2.0, (r + last_v) / 2.0};
+        cand.width_px = width;
+        cand.angle = grasp_angle(du, dv);
+        if (!place_on_object(cand, (z1 + depth_.at(last_v, last_u)) / 2.0)) return std::nullopt;
+        return cand;
+    }
+
+    const DepthView& depth_;
+    const Gradient& gradient_;
+    const ObjectLabels& objects_;
+    const std::optional<Camera>& camera_;
+    const Config& config_;
+    const int rows_, cols_;
+    const float threshold_;
+    const double cone_sine_;
+    const double diagonal_px_;
+    const double min_cos_to_support_;
+    std::optional<Eigen::Vector3d> support_normal_;
+};
+
 }  // namespace
 
 double grasp_angle(double du, double dv) {
@@ -73,243 +371,7 @@ SupportPlane support_for_search(const DepthView& depth, const std::optional<Came
 std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
                                     const std::optional<Camera>& camera, const Config& config,
                                     const SupportPlane& support) {
-    const int rows = depth.rows, cols = depth.cols;
-    const float threshold = static_cast<float>(config.edge_threshold);
-    const double cone = std::atan(config.friction_coef);
-    const double diagonal_px = std::hypot(rows, cols);
-    std::vector<Candidate> out;
-    // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
-    // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
-    // the normal is the sum of the gradients within 2 pixels that agree with (gx0, gy0), the
-    // pixel's own gradient or, where the walk ends, the direction expected there. False when
-    // no gradient there agrees.
-    auto normal_at = [&](int r, int c, double gx0, double gy0, double& nu, double& nv) {
-        double sx = 0.0, sy = 0.0;
-        for (int y = std::max(0, r - 2); y <= std::min(rows - 1, r + 2); ++y) {
-            const float* gx = gradient.gx.ptr<float>(y);
-            const float* gy = gradient.gy.ptr<float>(y);
-            for (int x = std::max(0, c - 2); x <= std::min(cols - 1, c + 2); ++x) {
-                if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
-                    sx += gx[x];
-                    sy += gy[x];
-                }
-            }
-        }
-        const double m = std::hypot(sx, sy);
-        if (!(m > 0.0)) return false;
-        nu = sx / m;
-        nv = -sy / m;
-        return true;
-    };
-    // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
-    // pad needs: at half that length along the edge on both sides the normal still agrees.
-    // This rejects box corners, whose smoothed normal points along the diagonal. `normal_of`
-    // gives the normal at a pixel, given the one expected there.
-    auto on_straight_edge = [&](int r, int c, double nu, double nv, double half_length_px, const auto& normal_of) {
-        for (const double side : {-1.0, 1.0}) {
-            const int x = static_cast<int>(std::lround(c - side * nv * half_length_px));
-            const int y = static_cast<int>(std::lround(r + side * nu * half_length_px));
-            if (x < 1 || y < 1 || x + 1 >= cols || y + 1 >= rows) return false;
-            double mu, mv;
-            if (!normal_of(y, x, nu, nv, mu, mv) || angle_between(mu, mv, nu, nv) > config.antipodal_tolerance) {
-                return false;
-            }
-        }
-        return true;
-    };
-    auto step_normal = [&](int r, int c, double nu, double nv, double& mu, double& mv) {
-        return normal_at(r, c, nu, -nv, mu, mv);
-    };
-    // With a camera, the checks below run in the plane of the surface beside p1 (through its
-    // normal a few pixels inward): under perspective the image of a square is no square, and
-    // the report's image-angle tests would reject the far side of every tilted box. Without a
-    // camera, or where that plane is not found, they run in the image, as in the report.
-    struct Plane {
-        Eigen::Vector3d normal, point;
-    };
-    auto surface_beside = [&](int r, int c, double n1u, double n1v) -> std::optional<Plane> {
-        if (!camera) return std::nullopt;
-        constexpr double kInsetPx = 4.0;
-        const int au = static_cast<int>(std::lround(c - n1u * kInsetPx));
-        const int av = static_cast<int>(std::lround(r - n1v * kInsetPx));
-        const auto normal = surface_normal(depth, *camera, au, av);
-        const auto point = point_at(depth, *camera, au, av);
-        if (!normal || !point) return std::nullopt;
-        return Plane{*normal, *point};
-    };
-    // The unit direction from pixel a to pixel b, in the plane or in the image.
-    auto direction = [&](const std::optional<Plane>& plane, const Eigen::Vector2d& a,
-                         const Eigen::Vector2d& b) -> std::optional<Eigen::Vector3d> {
-        if (!plane) return Eigen::Vector3d(b.x() - a.x(), b.y() - a.y(), 0.0).normalized();
-        const auto pa = ray_plane(*camera, a, plane->normal, plane->point);
-        const auto pb = ray_plane(*camera, b, plane->normal, plane->point);
-        if (!pa || !pb || !((*pb - *pa).norm() > 0.0)) return std::nullopt;
-        return Eigen::Vector3d((*pb - *pa).normalized());
-    };
-    const double cone_sine = std::sin(cone);
-    // Where the top face turns into a side face (a crease: a tilted camera sees no depth step
-    // there), the side face's depth gradient is no normal of the crease. But the inverse depth of
-    // two planes differs by an affine function of the pixel that vanishes on their crease, so its
-    // gradient is the crease's normal in the image, exactly. Outward: where the surface falls away.
-    auto crease_normal = [&](const Plane& top, int r, int c, double& nu, double& nv) {
-        const double d = top.normal.dot(top.point);
-        auto excess = [&](int y, int x, double& e) {
-            const double z = depth.at(y, x);
-            if (!valid_depth(z)) return false;
-            const Eigen::Vector3d ray((x - camera->cx) / camera->fx, (y - camera->cy) / camera->fy, 1.0);
-            e = 1.0 / z - top.normal.dot(ray) / d;
-            return true;
-        };
-        double left, right, up, down;
-        if (!excess(r, c - 1, left) || !excess(r, c + 1, right) || !excess(r - 1, c, up) || !excess(r + 1, c, down)) {
-            return false;
-        }
-        const double eu = (right - left) / 2.0, ev = (down - up) / 2.0;
-        const double m = std::hypot(eu, ev);
-        if (!(m > 0.0)) return false;
-        nu = -eu / m;
-        nv = -ev / m;
-        return true;
-    };
-    // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
-    // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
-    std::optional<Eigen::Vector3d> support_normal;
-    if (camera && support.found) {
-        const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
-                                support.a * camera->cx + support.b * camera->cy + support.c);
-        if (n.norm() > 0.0) support_normal = n.normalized();
-    }
-    const double min_cos_to_support = std::cos(config.max_surface_slope);
-    for (int r = 1; r + 1 < rows; ++r) {
-        const float* mag_row = gradient.magnitude.ptr<float>(r);
-        for (int c = 1; c + 1 < cols; ++c) {
-            if (!(mag_row[c] >= threshold)) continue;
-            double n1u, n1v;
-            if (!normal_at(r, c, gradient.gx(r, c), gradient.gy(r, c), n1u, n1v)) continue;
-            const double z1 = depth.at(r, c);
-            // (The checks before the walk only reject, so the cheapest run first.)
-            // Start only on the near side of the step: within two pixels outward the depth must
-            // be farther, else p1 lies on the background side of the edge. (Two: a pixel step
-            // along a slanted normal can land on the band's other near-side pixel.)
-            {
-                const double dom = std::max(std::abs(n1u), std::abs(n1v));
-                bool near_side = false;
-                for (int k = 1; k <= 2 && !near_side; ++k) {
-                    const int u = static_cast<int>(std::lround(c + k * n1u / dom));
-                    const int v = static_cast<int>(std::lround(r + k * n1v / dom));
-                    if (u < 0 || v < 0 || u >= cols || v >= rows) break;
-                    const double z_out = depth.at(v, u);
-                    near_side = valid_depth(z_out) && z_out - z1 > config.flatness_tolerance_m;
-                }
-                if (!near_side) continue;
-            }
-            const Limits limits = limits_at(z1, camera, config, diagonal_px);
-            if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, step_normal)) continue;
-            // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
-            // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
-            const Eigen::Vector2d p1(c, r), inward(-n1u, -n1v), tangent1(-n1v, n1u);
-            const std::optional<Plane> plane = surface_beside(r, c, n1u, n1v);
-            if (plane && support_normal && std::abs(plane->normal.dot(*support_normal)) < min_cos_to_support) continue;
-            Eigen::Vector2d walk = inward;
-            if (plane) {
-                if (const auto d = perpendicular_in_plane(*camera, p1, tangent1, inward, plane->normal, plane->point)) {
-                    walk = *d;
-                }
-            }
-            const double dominant = std::max(std::abs(walk.x()), std::abs(walk.y()));
-            const double su = walk.x() / dominant, sv = walk.y() / dominant;
-            const double step_px = 1.0 / dominant;
-            const int max_steps = static_cast<int>(limits.max_px / step_px);
-
-            LineFit fit;
-            fit.add(0.0, 1.0 / z1);
-            int last_u = c, last_v = r;
-            for (int k = 1; k <= max_steps + 1; ++k) {
-                const int u = static_cast<int>(std::lround(c + su * k));
-                const int v = static_cast<int>(std::lround(r + sv * k));
-                if (u < 1 || v < 1 || u + 1 >= cols || v + 1 >= rows) break;
-                const double z = depth.at(v, u);
-                if (!valid_depth(z)) break;  // the span would cross a hole
-                const double s = k * step_px;
-                const double predicted = fit.depth_at(s);
-                if (std::abs(z - predicted) <= config.flatness_tolerance_m) {
-                    if (k > max_steps) break;  // still on the surface past the maximum opening
-                    fit.add(s, 1.0 / z);
-                    last_u = u;
-                    last_v = v;
-                    continue;
-                }
-                if (z < predicted) break;  // something in front of the surface
-                // The surface falls away: (last_u, last_v) is the partner. Its normal is read
-                // where the depth changes, at (u, v), expecting it opposite to p1's (a diagonal
-                // walk can step over the one-pixel outer band of a step edge).
-                // At a crease (no step edge at (u, v)) read the normal one pixel further, on the
-                // side face, from the planes' inverse-depth difference.
-                // (A diagonal walk can step over a step edge's one-pixel outer band: look around.)
-                bool step_edge = false;
-                for (int y = v - 1; y <= v + 1; ++y)
-                    for (int x = u - 1; x <= u + 1; ++x) step_edge = step_edge || gradient.magnitude(y, x) >= threshold;
-                const bool crease = plane && !step_edge;
-                const int cu = static_cast<int>(std::lround(c + su * (k + 1)));
-                const int cv = static_cast<int>(std::lround(r + sv * (k + 1)));
-                if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols || cv + 1 >= rows)) break;
-                auto partner_normal = [&](int y, int x, double nu, double nv, double& mu, double& mv) {
-                    return crease ? crease_normal(*plane, y, x, mu, mv) : normal_at(y, x, nu, -nv, mu, mv);
-                };
-                double n2u, n2v;
-                if (!(crease ? crease_normal(*plane, cv, cu, n2u, n2v) : normal_at(v, u, -n1u, n1v, n2u, n2v)) ||
-                    n2u * n1u + n2v * n1v >= 0.0) {
-                    break;
-                }
-                const double du = last_u - c, dv = last_v - r;
-                const double width = std::hypot(du, dv);
-                if (width < limits.min_px || width > limits.max_px || width <= 0.0) break;
-                // Antipodal: the two edges parallel within antipodal_tolerance. Friction: the
-                // closing line within the cone around each contact normal, i.e. at most
-                // sin(cone) along either edge.
-                const Eigen::Vector2d q(u, v), p2(last_u, last_v);
-                const auto edge1 = direction(plane, p1, p1 + tangent1);
-                const auto edge2 = direction(plane, q, q + Eigen::Vector2d(-n2v, n2u));
-                const auto closing = direction(plane, p1, p2);
-                if (!edge1 || !edge2 || !closing) break;
-                if (std::acos(std::min(1.0, std::abs(edge1->dot(*edge2)))) > config.antipodal_tolerance) break;
-                if (std::abs(closing->dot(*edge1)) > cone_sine || std::abs(closing->dot(*edge2)) > cone_sine) break;
-                if (!on_straight_edge(crease ? cv : v, crease ? cu : u, n2u, n2v, limits.contact_px / 2,
-                                      partner_normal))
-                    break;
-
-                Candidate cand;
-                cand.p1 = {c, r};
-                cand.p2 = {last_u, last_v};
-                cand.center = {(c + last_u) / 2.0, (r + last_v) / 2.0};
-                cand.width_px = width;
-                cand.angle = grasp_angle(du, dv);
-                // The midpoint may fall between pixels: read all the pixels it touches, so a
-                // mirrored image gives the mirrored answer (rounding halves would not).
-                const int u0 = static_cast<int>(std::floor(cand.center.x()));
-                const int v0 = static_cast<int>(std::floor(cand.center.y()));
-                const int u1 = static_cast<int>(std::ceil(cand.center.x()));
-                const int v1 = static_cast<int>(std::ceil(cand.center.y()));
-                cand.object_id = objects.labels(v0, u0);
-                double z_sum = 0.0;
-                int z_count = 0;
-                for (const auto& [pu, pv] :
-                     {std::pair{u0, v0}, std::pair{u1, v0}, std::pair{u0, v1}, std::pair{u1, v1}}) {
-                    if (objects.labels(pv, pu) != cand.object_id) cand.object_id = 0;
-                    const double z = depth.at(pv, pu);
-                    if (valid_depth(z)) {
-                        z_sum += z;
-                        ++z_count;
-                    }
-                }
-                if (cand.object_id == 0) break;  // the midpoint is on no object
-                cand.depth = z_count > 0 ? z_sum / z_count : (z1 + depth.at(last_v, last_u)) / 2.0;
-                out.push_back(cand);
-                break;
-            }
-        }
-    }
-    return out;
+    return PairSearch(depth, gradient, objects, camera, config, support).run();
 }
 
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
