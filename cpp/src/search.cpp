@@ -32,6 +32,14 @@ private:
     double n_ = 0.0, s_ = 0.0, w_ = 0.0, ss_ = 0.0, sw_ = 0.0;
 };
 
+// std::lround (halves away from zero) without the libm call the walk would make twice a step:
+// the truncation and the fraction x - trunc(x) are exact for |x| < 2^31.
+inline int round_to_int(double x) {
+    const int i = static_cast<int>(x);
+    const double fraction = x - static_cast<double>(i);
+    return fraction >= 0.5 ? i + 1 : (fraction <= -0.5 ? i - 1 : i);
+}
+
 // Angle between two unit vectors, in [0, pi].
 double angle_between(double ax, double ay, double bx, double by) {
     return std::acos(std::clamp(ax * bx + ay * by, -1.0, 1.0));
@@ -161,8 +169,8 @@ private:
     template <typename NormalOf>
     bool on_straight_edge(int r, int c, double nu, double nv, double half_length_px, const NormalOf& normal_of) const {
         for (const double side : {-1.0, 1.0}) {
-            const int x = static_cast<int>(std::lround(c - side * nv * half_length_px));
-            const int y = static_cast<int>(std::lround(r + side * nu * half_length_px));
+            const int x = round_to_int(c - side * nv * half_length_px);
+            const int y = round_to_int(r + side * nu * half_length_px);
             if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_) return false;
             double mu, mv;
             if (!normal_of(y, x, nu, nv, mu, mv) || angle_between(mu, mv, nu, nv) > config_.antipodal_tolerance) {
@@ -178,8 +186,8 @@ private:
     bool on_near_side(int r, int c, double n1u, double n1v, double z1) const {
         const double dom = std::max(std::abs(n1u), std::abs(n1v));
         for (int k = 1; k <= 2; ++k) {
-            const int u = static_cast<int>(std::lround(c + k * n1u / dom));
-            const int v = static_cast<int>(std::lround(r + k * n1v / dom));
+            const int u = round_to_int(c + k * n1u / dom);
+            const int v = round_to_int(r + k * n1v / dom);
             if (u < 0 || v < 0 || u >= cols_ || v >= rows_) return false;
             const double z_out = depth_.at(v, u);
             if (valid_depth(z_out) && z_out - z1 > config_.flatness_tolerance_m) return true;
@@ -194,8 +202,8 @@ private:
     std::optional<Plane> surface_beside(int r, int c, double n1u, double n1v) const {
         if (!camera_) return std::nullopt;
         constexpr double kInsetPx = 4.0;
-        const int au = static_cast<int>(std::lround(c - n1u * kInsetPx));
-        const int av = static_cast<int>(std::lround(r - n1v * kInsetPx));
+        const int au = round_to_int(c - n1u * kInsetPx);
+        const int av = round_to_int(r - n1v * kInsetPx);
         const auto normal = surface_normal(depth_, *camera_, au, av);
         const auto point = point_at(depth_, *camera_, au, av);
         if (!normal || !point) return std::nullopt;
@@ -269,8 +277,8 @@ private:
         fit.add(0.0, 1.0 / z1);
         int last_u = c, last_v = r;
         for (int k = 1; k <= max_steps + 1; ++k) {
-            const int u = static_cast<int>(std::lround(c + su * k));
-            const int v = static_cast<int>(std::lround(r + sv * k));
+            const int u = round_to_int(c + su * k);
+            const int v = round_to_int(r + sv * k);
             if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return std::nullopt;
             const double z = depth_.at(v, u);
             if (!valid_depth(z)) return std::nullopt;  // the span would cross a hole
@@ -302,8 +310,8 @@ private:
         for (int y = v - 1; y <= v + 1; ++y)
             for (int x = u - 1; x <= u + 1; ++x) step_edge = step_edge || gradient_.magnitude(y, x) >= threshold_;
         const bool crease = plane && !step_edge;
-        const int cu = static_cast<int>(std::lround(c + su * (k + 1)));
-        const int cv = static_cast<int>(std::lround(r + sv * (k + 1)));
+        const int cu = round_to_int(c + su * (k + 1));
+        const int cv = round_to_int(r + sv * (k + 1));
         if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return std::nullopt;
         const auto partner_normal = [&](int y, int x, double nu, double nv, double& mu, double& mv) {
             return crease ? crease_normal(*plane, y, x, mu, mv) : normal_at(y, x, nu, -nv, mu, mv);
