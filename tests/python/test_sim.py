@@ -125,19 +125,25 @@ def test_camera_sees_no_robot_and_the_table_fills_every_named_view(scene):
         assert not np.any(seg < 0), name  # no background: the table fills the view
 
 
+def check_top_centres(f, where):
+    """Each object's top-face centre projects onto it in the segmentation mask, and the pixel
+    backprojected with its depth lands within 5 mm of it in the world."""
+    for obj in f.objects:
+        top = obj.top_center_world()
+        u, v = project(f.intrinsics, f.camera_pose_world, top)
+        col, row = round(float(u)), round(float(v))
+        assert f.segmentation[row, col] == obj.body_id, (where, obj.name)
+        p_cam = backproject(f.intrinsics, col, row, f.depth[row, col])
+        p_world = f.camera_pose_world @ np.append(p_cam, 1.0)
+        assert np.linalg.norm(p_world[:3] - top) < 0.005, (where, obj.name)
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 def test_top_face_centres_project_onto_their_blocks_and_backproject_within_5mm(seed):
     with Scene(seed=seed) as world:
         for name in CONFIGURATIONS:
             f = world.render(name)
-            for obj in f.objects:
-                top = obj.top_center_world()
-                u, v = project(f.intrinsics, f.camera_pose_world, top)
-                col, row = round(float(u)), round(float(v))
-                assert f.segmentation[row, col] == obj.body_id, (seed, name, obj.name)
-                p_cam = backproject(f.intrinsics, col, row, f.depth[row, col])
-                p_world = f.camera_pose_world @ np.append(p_cam, 1.0)
-                assert np.linalg.norm(p_world[:3] - top) < 0.005, (seed, name, obj.name)
+            check_top_centres(f, (seed, name))
 
 
 def test_same_seed_gives_identical_frames():
@@ -289,14 +295,7 @@ def test_cylinder_top_centres_project_onto_their_cylinders_and_backproject_withi
         for name in CONFIGURATIONS:
             f = world.render(name)
             assert f.rgb.shape == (480, 640, 3) and f.depth.dtype == np.float32
-            for obj in f.objects:
-                top = obj.top_center_world()
-                u, v = project(f.intrinsics, f.camera_pose_world, top)
-                col, row = round(float(u)), round(float(v))
-                assert f.segmentation[row, col] == obj.body_id, (seed, name, obj.name)
-                p_cam = backproject(f.intrinsics, col, row, f.depth[row, col])
-                p_world = f.camera_pose_world @ np.append(p_cam, 1.0)
-                assert np.linalg.norm(p_world[:3] - top) < 0.005, (seed, name, obj.name)
+            check_top_centres(f, (seed, name))
 
 
 def test_a_cylinder_looks_round_from_above(cylinder_frame):
