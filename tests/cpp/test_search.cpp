@@ -25,6 +25,12 @@ int count_near_axis(const std::vector<Candidate>& cands, double axis, double tol
     return n;
 }
 
+// Both axes of a box square to the image, each by more than 20 candidates.
+void expect_both_axes_of_an_upright_box(const std::vector<Candidate>& cands) {
+    EXPECT_GT(count_near_axis(cands, 0.0), 20);
+    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+}
+
 Scene one_box(double yaw = 0.0) {
     Scene s;
     s.boxes.push_back(Box{80.0, 60.0, 40.0, 40.0, yaw});
@@ -54,8 +60,7 @@ TEST(FindCandidates, FindsBothAntipodalAxesOfABox) {
     const Scene s = one_box();
     const auto cands = find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{});
     ASSERT_FALSE(cands.empty());
-    EXPECT_GT(count_near_axis(cands, 0.0), 20);
-    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+    expect_both_axes_of_an_upright_box(cands);
     for (const Candidate& c : cands) {
         EXPECT_TRUE(Scene::inside(s.boxes[0], c.center.x(), c.center.y()));
         EXPECT_TRUE(Scene::inside(s.boxes[0], c.p1.x(), c.p1.y())) << "contacts lie on the object";
@@ -119,8 +124,7 @@ TEST(FindCandidates, ColourTestRejectsAGreyBox) {
 TEST(FindCandidates, WithoutRgbTheForegroundTestFindsTheBox) {
     const Scene s = one_box();
     const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{});
-    EXPECT_GT(count_near_axis(cands, 0.0), 20);
-    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+    expect_both_axes_of_an_upright_box(cands);
 }
 
 TEST(FindCandidates, WorksOnATiltedTable) {
@@ -130,8 +134,7 @@ TEST(FindCandidates, WorksOnATiltedTable) {
     s.boxes.push_back(Box{80.0, 60.0, 40.0, 40.0});
     s.render();
     const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{});
-    EXPECT_GT(count_near_axis(cands, 0.0), 20);
-    EXPECT_GT(count_near_axis(cands, M_PI / 2), 20);
+    expect_both_axes_of_an_upright_box(cands);
 }
 
 TEST(FindCandidates, BoxWiderThanTheGripperGivesNoGrasp) {
