@@ -311,7 +311,9 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     cv::Mat1b object_mask;
     stage("depth_gradient", [&] { gf::depth_gradient(depth, gradient, false); });
     stage("label_objects", [&] { gf::label_objects(depth, rgb, config, objects, object_mask); });
-    stage("search_pairs", [&] { candidates = gf::search_pairs(depth, gradient, objects, camera, config); });
+    gf::SupportPlane support;  // fitted on every frame with a camera, as find_grasp does
+    stage("support_for_search", [&] { support = gf::support_for_search(depth, camera, config); });
+    stage("search_pairs", [&] { candidates = gf::search_pairs(depth, gradient, objects, camera, config, support); });
     stage("similarity_for+score_candidates", [&] {
         similarity = gf::similarity_for(candidates, camera, config);
         scores = gf::score_candidates(candidates, similarity);
