@@ -30,43 +30,17 @@ SEARCH_SPACE = {
 }
 
 
-def _fields(config):
-    return [name for name in dir(config) if not name.startswith("_") and not callable(getattr(config, name))]
-
-
 def config_to_dict(config) -> dict:
     """The Config as the JSON object graspfind_cli --config reads (every field by its name)."""
-    if hasattr(config, "to_json"):
-        return json.loads(config.to_json())
-    document = {}
-    for name in _fields(config):
-        value = getattr(config, name)
-        if name == "object_test":
-            value = value.name
-        elif name == "object_hues":
-            value = [list(pair) for pair in value]
-        document[name] = value
-    return document
+    return json.loads(config.to_json())
 
 
 def config_from_dict(document: dict):
-    """A gf.Config from such an object; fields it leaves out keep their defaults."""
+    """A gf.Config from such an object; fields it leaves out keep their defaults, unknown ones
+    are a ValueError naming the key (the core's own JSON reader, as the CLI's)."""
     import graspfind_cpp as gf
 
-    if hasattr(gf.Config, "from_json"):
-        return gf.Config.from_json(json.dumps(document))
-    config = gf.Config()
-    known = set(_fields(config))
-    for name, value in document.items():
-        if name not in known:
-            raise ValueError(f"config: unknown key '{name}'")
-        if name == "object_test":
-            value = getattr(gf.ObjectTest, value)
-        elif name == "object_hues":
-            value = [tuple(pair) for pair in value]
-        setattr(config, name, value)
-    config.validate()
-    return config
+    return gf.Config.from_json(json.dumps(document))
 
 
 def read_config(path):

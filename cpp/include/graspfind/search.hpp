@@ -35,11 +35,12 @@ struct Workspace;  // pipeline.hpp
 double grasp_angle(double du, double dv);
 
 // The search on a precomputed gradient and object labels (the pipeline's path). With a camera
-// and a found supporting plane, only surfaces within max_surface_slope of that plane are
-// grasped across (top faces; not the side faces a tilted camera sees).
+// and a found supporting plane (support_for_search), only surfaces within max_surface_slope of
+// that plane are grasped across (top faces; not the side faces a tilted camera sees). No
+// default: a forgotten plane silently turned that test off once (the bench's staged path).
 std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
                                     const std::optional<Camera>& camera, const Config& config,
-                                    const SupportPlane& support = SupportPlane{});
+                                    const SupportPlane& support);
 
 //! The supporting plane the search needs: fitted only when a camera is given.
 SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config);
