@@ -50,6 +50,13 @@ std::string dtype_of(const py::array& a) {
     return py::str(a.dtype()).cast<std::string>();
 }
 
+// Whether the array's elements are native T. By numpy's equivalence, not by dtype identity: an
+// unpickled or otherwise rebuilt float32 array carries its own dtype object, equal but not the same.
+template <typename T>
+bool is_of(const py::array& a) {
+    return py::isinstance<py::array_t<T>>(a);
+}
+
 int checked_dim(py::ssize_t n, const char* name) {
     if (n > 1'000'000) throw py::value_error(std::string(name) + ": dimension " + std::to_string(n) + " is too large");
     return static_cast<int>(n);
@@ -61,9 +68,9 @@ DepthView depth_view(const py::array& depth) {
         throw py::value_error("depth: expected a 2-D (H, W) array, got shape " + shape_of(depth));
     }
     DepthView v;
-    if (depth.dtype().is(py::dtype::of<float>())) {
+    if (is_of<float>(depth)) {
         v.type = DepthType::float32;
-    } else if (depth.dtype().is(py::dtype::of<double>())) {
+    } else if (is_of<double>(depth)) {
         v.type = DepthType::float64;
     } else {
         throw py::value_error("depth: dtype " + dtype_of(depth) +
@@ -89,7 +96,7 @@ RgbView rgb_view(const py::object& rgb_obj) {
     if (rgb.ndim() != 3 || rgb.shape(2) != 3) {
         throw py::value_error("rgb: expected an (H, W, 3) array, got shape " + shape_of(rgb));
     }
-    if (!rgb.dtype().is(py::dtype::of<std::uint8_t>())) {
+    if (!is_of<std::uint8_t>(rgb)) {
         throw py::value_error("rgb: dtype " + dtype_of(rgb) + " is not supported; pass uint8");
     }
     RgbView v;

@@ -6,6 +6,7 @@ place and give exactly what a C-contiguous copy gives.
 """
 
 import math
+import pickle
 
 import graspfind_cpp as gf
 import numpy as np
@@ -108,6 +109,18 @@ def test_depth_of_an_unsupported_dtype_is_a_value_error_naming_depth(dtype):
     for call in (gf.find_grasp, gf.find_candidates, gf.depth_gradient):
         with pytest.raises(ValueError, match="depth"):
             call(depth)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_an_unpickled_depth_and_rgb_are_read_as_the_originals(scene, dtype):
+    # Unpickled arrays carry new dtype objects, equal to numpy's own but not the same object.
+    depth, rgb, camera, _ = scene
+    depth = depth.astype(dtype)
+    depth2, rgb2 = pickle.loads(pickle.dumps((depth, rgb)))
+    assert depth2.dtype is not np.dtype(dtype) and rgb2.dtype is not np.dtype(np.uint8)
+    expected = gf.grasps_to_array(gf.find_grasp(depth, rgb, camera=camera))
+    assert len(expected) > 0
+    np.testing.assert_array_equal(gf.grasps_to_array(gf.find_grasp(depth2, rgb2, camera=camera)), expected)
 
 
 def test_object_depth_is_a_value_error_naming_depth():
