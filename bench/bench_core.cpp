@@ -294,7 +294,8 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     const gf::RgbView rgb = f.rgb_view();
     const std::optional<gf::Camera> camera = f.camera;
 
-    gf::Gradient gradient;
+    std::vector<int> edges;
+    gf::GradientTiles gradient;
     gf::ObjectLabels objects;
     std::vector<gf::Candidate> candidates;
     gf::Similarity similarity;
@@ -309,11 +310,14 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     };
     // The stages write into kept planes, as find_grasp does with its Workspace.
     cv::Mat1b object_mask;
-    stage("depth_gradient", [&] { gf::depth_gradient(depth, gradient, false); });
+    stage("find_edges", [&] { gf::find_edges(depth, static_cast<float>(config.edge_threshold), edges); });
     stage("label_objects", [&] { gf::label_objects(depth, rgb, config, objects, object_mask); });
     gf::SupportPlane support;  // fitted on every frame with a camera, as find_grasp does
     stage("support_for_search", [&] { support = gf::support_for_search(depth, camera, config); });
-    stage("search_pairs", [&] { candidates = gf::search_pairs(depth, gradient, objects, camera, config, support); });
+    stage("search_pairs", [&] {  // with the gradient tiles it reads, computed afresh as on every frame
+        gradient.reset(depth);
+        candidates = gf::search_pairs(depth, edges, gradient, objects, camera, config, support);
+    });
     stage("similarity_for+score_candidates", [&] {
         similarity = gf::similarity_for(candidates, camera, config);
         scores = gf::score_candidates(candidates, similarity);

@@ -1,5 +1,6 @@
 #include "graspfind/gradient.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -27,20 +28,21 @@ inline void reference_pixel(double left, double right, double up, double down, d
     mag = static_cast<float>(std::hypot(dx, dy));
 }
 
-// Any byte strides: the reference, pixel by pixel.
+// Any byte strides: the reference, pixel by pixel, on the interior rows [r0, r1) and columns
+// [c0, c1).
 template <typename T>
-void gradient_strided(const DepthView& depth, Gradient& g) {
+void gradient_strided(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
     const auto* base = static_cast<const unsigned char*>(depth.data);
     auto at = [&](int r, int c) -> double {
         T v;
         std::memcpy(&v, base + r * depth.row_stride + c * depth.col_stride, sizeof(T));
         return static_cast<double>(v);
     };
-    for (int r = 1; r + 1 < depth.rows; ++r) {
+    for (int r = r0; r < r1; ++r) {
         float* gx = g.gx.ptr<float>(r);
         float* gy = g.gy.ptr<float>(r);
         float* mag = g.magnitude.ptr<float>(r);
-        for (int c = 1; c + 1 < depth.cols; ++c) {
+        for (int c = c0; c < c1; ++c) {
             reference_pixel(at(r, c - 1), at(r, c + 1), at(r - 1, c), at(r + 1, c), at(r, c), gx[c], gy[c], mag[c]);
         }
     }
@@ -56,13 +58,16 @@ void gradient_row_scalar(const T* above, const T* row, const T* below, int begin
     }
 }
 
+//! Row r of a view whose rows are contiguous arrays of T.
 template <typename T>
-void gradient_rows_scalar(const DepthView& depth, Gradient& g) {
-    const auto* base = static_cast<const unsigned char*>(depth.data);
-    for (int r = 1; r + 1 < depth.rows; ++r) {
-        gradient_row_scalar(reinterpret_cast<const T*>(base + (r - 1) * depth.row_stride),
-                            reinterpret_cast<const T*>(base + r * depth.row_stride),
-                            reinterpret_cast<const T*>(base + (r + 1) * depth.row_stride), 1, depth.cols - 1,
+const T* row_of(const DepthView& depth, int r) {
+    return reinterpret_cast<const T*>(static_cast<const unsigned char*>(depth.data) + r * depth.row_stride);
+}
+
+template <typename T>
+void gradient_rows_scalar(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
+    for (int r = r0; r < r1; ++r) {
+        gradient_row_scalar(row_of<T>(depth, r - 1), row_of<T>(depth, r), row_of<T>(depth, r + 1), c0, c1,
                             g.gx.ptr<float>(r), g.gy.ptr<float>(r), g.magnitude.ptr<float>(r));
     }
 }
@@ -93,24 +98,23 @@ __attribute__((target("avx2"))) inline __m256d valid4(__m256d z) {
 }
 
 template <typename T>
-__attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, Gradient& g) {
-    const auto* base = static_cast<const unsigned char*>(depth.data);
-    const int cols = depth.cols;
+__attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, Gradient& g, int r0, int r1, int c0,
+                                                        int c1) {
     const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
     const __m256d tiny = _mm256_set1_pd(0x1p-120);
     const __m256i beyond_float = _mm256_set1_epi64x(0x1FFFFFFF);
     const __m256i midpoint = _mm256_set1_epi64x(0x10000000 - 1024), window = _mm256_set1_epi64x(2048);
     const __m256i minus_one = _mm256_set1_epi64x(-1);
-    for (int r = 1; r + 1 < depth.rows; ++r) {
-        const T* above = reinterpret_cast<const T*>(base + (r - 1) * depth.row_stride);
-        const T* row = reinterpret_cast<const T*>(base + r * depth.row_stride);
-        const T* below = reinterpret_cast<const T*>(base + (r + 1) * depth.row_stride);
+    for (int r = r0; r < r1; ++r) {
+        const T* above = row_of<T>(depth, r - 1);
+        const T* row = row_of<T>(depth, r);
+        const T* below = row_of<T>(depth, r + 1);
         float* gx = g.gx.ptr<float>(r);
         float* gy = g.gy.ptr<float>(r);
         float* mag = g.magnitude.ptr<float>(r);
         int fixup = 0;
-        int c = 1;
-        for (; c + 4 <= cols - 1; c += 4) {
+        int c = c0;
+        for (; c + 4 <= c1; c += 4) {
             const __m256d left = load4(row + c - 1), right = load4(row + c + 1);
             const __m256d up = load4(above + c), down = load4(below + c), centre = load4(row + c);
             const __m256d ok = _mm256_and_pd(
@@ -131,7 +135,7 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
             _mm_storeu_ps(gy + c, _mm256_cvtpd_ps(_mm256_and_pd(dy, ok)));
             _mm_storeu_ps(mag + c, _mm256_cvtpd_ps(_mm256_and_pd(s, ok)));
         }
-        gradient_row_scalar(above, row, below, fixup ? 1 : c, cols - 1, gx, gy, mag);
+        gradient_row_scalar(above, row, below, fixup ? c0 : c, c1, gx, gy, mag);
     }
 }
 
@@ -142,11 +146,11 @@ bool have_avx2() {
 #endif
 
 template <typename T>
-void gradient_contiguous(const DepthView& depth, Gradient& g) {
+void gradient_contiguous(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
 #ifdef GRASPFIND_GRADIENT_AVX2
-    if (have_avx2()) return gradient_rows_avx2<T>(depth, g);
+    if (have_avx2()) return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
 #endif
-    gradient_rows_scalar<T>(depth, g);
+    gradient_rows_scalar<T>(depth, g, r0, r1, c0, c1);
 }
 
 // Rows are arrays of the element type, suitably aligned, so they can be read through pointers.
@@ -156,14 +160,177 @@ bool rows_are_contiguous(const DepthView& depth) {
     return depth.col_stride == size && depth.row_stride % size == 0 && address % static_cast<std::uintptr_t>(size) == 0;
 }
 
-void zero_row(Gradient& g, int r) {
-    const auto bytes = static_cast<std::size_t>(g.gx.cols) * sizeof(float);
-    std::memset(g.gx.ptr<float>(r), 0, bytes);
-    std::memset(g.gy.ptr<float>(r), 0, bytes);
-    std::memset(g.magnitude.ptr<float>(r), 0, bytes);
+void zero(Gradient& g, int r, int c0, int c1) {
+    const auto bytes = static_cast<std::size_t>(c1 - c0) * sizeof(float);
+    std::memset(g.gx.ptr<float>(r) + c0, 0, bytes);
+    std::memset(g.gy.ptr<float>(r) + c0, 0, bytes);
+    std::memset(g.magnitude.ptr<float>(r) + c0, 0, bytes);
+}
+
+// depth_gradient's gx, gy and magnitude on the window [r0, r1) x [c0, c1) of planes already
+// sized to the depth: the image border zero, the interior computed. Every pixel of the window
+// is written, and each pixel's values depend on nothing but its stencil, so any tiling of the
+// image gives the same planes.
+void gradient_window(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
+    for (int r = r0; r < r1; ++r) {
+        if (r == 0 || r == depth.rows - 1) {
+            zero(g, r, c0, c1);
+            continue;
+        }
+        if (c0 == 0) zero(g, r, 0, 1);
+        if (c1 == depth.cols && depth.cols > 1) zero(g, r, depth.cols - 1, depth.cols);
+    }
+    const int ra = std::max(r0, 1), rb = std::min(r1, depth.rows - 1);
+    const int ca = std::max(c0, 1), cb = std::min(c1, depth.cols - 1);
+    if (ra >= rb || ca >= cb) return;
+    const bool f32 = depth.type == DepthType::float32;
+    if (rows_are_contiguous(depth)) {
+        f32 ? gradient_contiguous<float>(depth, g, ra, rb, ca, cb)
+            : gradient_contiguous<double>(depth, g, ra, rb, ca, cb);
+    } else {
+        f32 ? gradient_strided<float>(depth, g, ra, rb, ca, cb) : gradient_strided<double>(depth, g, ra, rb, ca, cb);
+    }
+}
+
+void create_planes(const DepthView& depth, Gradient& g) {
+    // create() keeps a plane's buffer when its size and type already match.
+    g.gx.create(depth.rows, depth.cols);
+    g.gy.create(depth.rows, depth.cols);
+    g.magnitude.create(depth.rows, depth.cols);
+}
+
+// ---------------------------------------------------------------- edges
+
+// The exact test on one interior pixel of a contiguous view.
+template <typename T>
+bool is_edge(const T* above, const T* row, const T* below, int c, float threshold) {
+    float gx, gy, mag;
+    reference_pixel(static_cast<double>(row[c - 1]), static_cast<double>(row[c + 1]), static_cast<double>(above[c]),
+                    static_cast<double>(below[c]), static_cast<double>(row[c]), gx, gy, mag);
+    return mag >= threshold;
+}
+
+// A lower bound on q = (right - left)^2 + (up - down)^2, computed in T, at every edge:
+// magnitude >= threshold means hypot >= threshold (1 - 2^-24) before the rounding to float, so
+// (R - L)^2 + (U - D)^2 >= 4 threshold^2 (1 - 2^-23), and computing q in T loses at most a
+// few units of 2^-24 more; the bound leaves 1e-4. Below 1e-30 squares may be subnormal, whose
+// error is no longer relative: then no bound (0), and every pixel gets the exact test.
+template <typename T>
+T edge_bound(float threshold) {
+    const double bound = 4.0 * static_cast<double>(threshold) * threshold * (1.0 - 1e-4);
+    if (!(bound >= 1e-30) || !(bound < 1e30)) return T(0);
+    return std::nextafter(static_cast<T>(bound), T(0));
+}
+
+// Pixels [c0, c1) of one row, one at a time: the same bound, then the exact test.
+template <typename T>
+void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, int c1, T bound, float threshold,
+                         int index0, std::vector<int>& out) {
+    for (int c = c0; c < c1; ++c) {
+        const T a = row[c + 1] - row[c - 1], b = above[c] - below[c];
+        if (a * a + b * b < bound) continue;  // NaN compares false: exact test
+        if (is_edge(above, row, below, c, threshold)) out.push_back(index0 + c);
+    }
+}
+
+#ifdef GRASPFIND_GRADIENT_AVX2
+// Eight floats (or four doubles) at a time; a lane that is not below the bound (NaN included)
+// gets the exact test.
+__attribute__((target("avx2"))) int edges_in_row_avx2(const float* above, const float* row, const float* below, int c0,
+                                                      int c1, float bound, float threshold, int index0,
+                                                      std::vector<int>& out) {
+    const __m256 k = _mm256_set1_ps(bound);
+    int c = c0;
+    for (; c + 8 <= c1; c += 8) {
+        const __m256 a = _mm256_sub_ps(_mm256_loadu_ps(row + c + 1), _mm256_loadu_ps(row + c - 1));
+        const __m256 b = _mm256_sub_ps(_mm256_loadu_ps(above + c), _mm256_loadu_ps(below + c));
+        const __m256 q = _mm256_add_ps(_mm256_mul_ps(a, a), _mm256_mul_ps(b, b));
+        unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(q, k, _CMP_NLT_UQ)));
+        for (; lanes != 0; lanes &= lanes - 1) {
+            const int x = c + __builtin_ctz(lanes);
+            if (is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
+        }
+    }
+    return c;
+}
+__attribute__((target("avx2"))) int edges_in_row_avx2(const double* above, const double* row, const double* below,
+                                                      int c0, int c1, double bound, float threshold, int index0,
+                                                      std::vector<int>& out) {
+    const __m256d k = _mm256_set1_pd(bound);
+    int c = c0;
+    for (; c + 4 <= c1; c += 4) {
+        const __m256d a = _mm256_sub_pd(_mm256_loadu_pd(row + c + 1), _mm256_loadu_pd(row + c - 1));
+        const __m256d b = _mm256_sub_pd(_mm256_loadu_pd(above + c), _mm256_loadu_pd(below + c));
+        const __m256d q = _mm256_add_pd(_mm256_mul_pd(a, a), _mm256_mul_pd(b, b));
+        unsigned lanes = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(q, k, _CMP_NLT_UQ)));
+        for (; lanes != 0; lanes &= lanes - 1) {
+            const int x = c + __builtin_ctz(lanes);
+            if (is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
+        }
+    }
+    return c;
+}
+#endif
+
+template <typename T>
+void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>& out) {
+    const T bound = edge_bound<T>(threshold);
+    for (int r = 1; r + 1 < depth.rows; ++r) {
+        const T *above = row_of<T>(depth, r - 1), *row = row_of<T>(depth, r), *below = row_of<T>(depth, r + 1);
+        const int index0 = r * depth.cols;
+        int c = 1;
+#ifdef GRASPFIND_GRADIENT_AVX2
+        if (have_avx2()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bound, threshold, index0, out);
+#endif
+        edges_in_row_scalar(above, row, below, c, depth.cols - 1, bound, threshold, index0, out);
+    }
 }
 
 }  // namespace
+
+void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) {
+    out.clear();
+    if (depth.rows < 3 || depth.cols < 3) return;  // no interior
+    if (!(threshold > 0.0f) || !rows_are_contiguous(depth)) {
+        // Every pixel an edge (a threshold that rounds to 0), or strides the reference must read.
+        Gradient g;
+        depth_gradient(depth, g, false);
+        for (int r = 1; r + 1 < depth.rows; ++r) {
+            const float* mag = g.magnitude.ptr<float>(r);
+            for (int c = 1; c + 1 < depth.cols; ++c) {
+                if (mag[c] >= threshold) out.push_back(r * depth.cols + c);
+            }
+        }
+        return;
+    }
+    depth.type == DepthType::float32 ? edges_contiguous<float>(depth, threshold, out)
+                                     : edges_contiguous<double>(depth, threshold, out);
+}
+
+void GradientTiles::reset(const DepthView& depth) {
+    depth_ = depth;
+    create_planes(depth, planes_);
+    tile_rows_ = (depth.rows + kTileRows - 1) / kTileRows;
+    tile_cols_ = (depth.cols + kTileCols - 1) / kTileCols;
+    done_.assign(static_cast<std::size_t>(tile_rows_) * static_cast<std::size_t>(tile_cols_), 0);
+}
+
+void GradientTiles::require(int r0, int r1, int c0, int c1) {
+    r0 = std::max(r0, 0);
+    c0 = std::max(c0, 0);
+    r1 = std::min(r1, depth_.rows - 1);
+    c1 = std::min(c1, depth_.cols - 1);
+    for (int tr = r0 / kTileRows; tr <= r1 / kTileRows && r0 <= r1; ++tr) {
+        for (int tc = c0 / kTileCols; tc <= c1 / kTileCols && c0 <= c1; ++tc) {
+            std::uint8_t& done = done_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
+                                       static_cast<std::size_t>(tc)];
+            if (done) continue;
+            gradient_window(depth_, planes_, tr * kTileRows, std::min((tr + 1) * kTileRows, depth_.rows),
+                            tc * kTileCols, std::min((tc + 1) * kTileCols, depth_.cols));
+            done = 1;
+        }
+    }
+}
 
 Gradient depth_gradient(const DepthView& depth, bool with_direction) {
     Gradient g;
@@ -172,33 +339,8 @@ Gradient depth_gradient(const DepthView& depth, bool with_direction) {
 }
 
 void depth_gradient(const DepthView& depth, Gradient& g, bool with_direction) {
-    // create() keeps a plane's buffer when its size and type already match.
-    g.gx.create(depth.rows, depth.cols);
-    g.gy.create(depth.rows, depth.cols);
-    g.magnitude.create(depth.rows, depth.cols);
-    if (!depth.empty() && depth.rows >= 3 && depth.cols >= 3 && rows_are_contiguous(depth)) {
-        // Every pixel is written below: the planes need no zeroing first.
-        zero_row(g, 0);
-        zero_row(g, depth.rows - 1);
-        for (int r = 1; r + 1 < depth.rows; ++r) {
-            g.gx(r, 0) = g.gy(r, 0) = g.magnitude(r, 0) = 0.0f;
-            g.gx(r, depth.cols - 1) = g.gy(r, depth.cols - 1) = g.magnitude(r, depth.cols - 1) = 0.0f;
-        }
-        if (depth.type == DepthType::float32) {
-            gradient_contiguous<float>(depth, g);
-        } else {
-            gradient_contiguous<double>(depth, g);
-        }
-    } else {
-        g.gx.setTo(0.0f);
-        g.gy.setTo(0.0f);
-        g.magnitude.setTo(0.0f);
-        if (depth.type == DepthType::float32) {
-            gradient_strided<float>(depth, g);
-        } else {
-            gradient_strided<double>(depth, g);
-        }
-    }
+    create_planes(depth, g);
+    gradient_window(depth, g, 0, depth.rows, 0, depth.cols);
     if (!with_direction) {
         g.direction.release();
         return;

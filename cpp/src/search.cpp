@@ -73,9 +73,11 @@ struct Plane {
 // tests a pair must pass, each a method; from_edge() walks from one edge pixel.
 class PairSearch {
 public:
-    PairSearch(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
-               const std::optional<Camera>& camera, const Config& config, const SupportPlane& support)
+    PairSearch(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
+               const ObjectLabels& objects, const std::optional<Camera>& camera, const Config& config,
+               const SupportPlane& support)
         : depth_(depth),
+          edges_(edges),
           gradient_(gradient),
           objects_(objects),
           camera_(camera),
@@ -97,12 +99,8 @@ public:
 
     std::vector<Candidate> run() const {
         std::vector<Candidate> out;
-        for (int r = 1; r + 1 < rows_; ++r) {
-            const float* mag_row = gradient_.magnitude.ptr<float>(r);
-            for (int c = 1; c + 1 < cols_; ++c) {
-                if (!(mag_row[c] >= threshold_)) continue;
-                if (auto cand = from_edge(r, c)) out.push_back(*cand);
-            }
+        for (const int edge : edges_) {
+            if (auto cand = from_edge(edge / cols_, edge % cols_)) out.push_back(*cand);
         }
         return out;
     }
@@ -115,10 +113,13 @@ private:
     // no gradient there agrees.
     bool normal_at(int r, int c, double gx0, double gy0, double& nu, double& nv) const {
         double sx = 0.0, sy = 0.0;
-        for (int y = std::max(0, r - 2); y <= std::min(rows_ - 1, r + 2); ++y) {
-            const float* gx = gradient_.gx.ptr<float>(y);
-            const float* gy = gradient_.gy.ptr<float>(y);
-            for (int x = std::max(0, c - 2); x <= std::min(cols_ - 1, c + 2); ++x) {
+        const int y0 = std::max(0, r - 2), y1 = std::min(rows_ - 1, r + 2);
+        const int x0 = std::max(0, c - 2), x1 = std::min(cols_ - 1, c + 2);
+        gradient_.require(y0, y1, x0, x1);
+        for (int y = y0; y <= y1; ++y) {
+            const float* gx = gradient_.planes().gx.ptr<float>(y);
+            const float* gy = gradient_.planes().gy.ptr<float>(y);
+            for (int x = x0; x <= x1; ++x) {
                 if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
                     sx += gx[x];
                     sy += gy[x];
@@ -246,7 +247,8 @@ private:
     // The pair that starts at edge pixel (r, c), if any.
     std::optional<Candidate> from_edge(int r, int c) const {
         double n1u, n1v;
-        if (!normal_at(r, c, gradient_.gx(r, c), gradient_.gy(r, c), n1u, n1v)) return std::nullopt;
+        gradient_.require(r, r, c, c);
+        if (!normal_at(r, c, gradient_.planes().gx(r, c), gradient_.planes().gy(r, c), n1u, n1v)) return std::nullopt;
         const double z1 = depth_.at(r, c);
         // The checks before the walk only reject, so the cheapest run first.
         if (!on_near_side(r, c, n1u, n1v, z1)) return std::nullopt;
@@ -307,8 +309,10 @@ private:
         // look around (u, v) for it. At a crease (no step edge there) it is read one pixel
         // further, on the side face, from the planes' inverse-depth difference.
         bool step_edge = false;
+        gradient_.require(v - 1, v + 1, u - 1, u + 1);
         for (int y = v - 1; y <= v + 1; ++y)
-            for (int x = u - 1; x <= u + 1; ++x) step_edge = step_edge || gradient_.magnitude(y, x) >= threshold_;
+            for (int x = u - 1; x <= u + 1; ++x)
+                step_edge = step_edge || gradient_.planes().magnitude(y, x) >= threshold_;
         const bool crease = plane && !step_edge;
         const int cu = round_to_int(c + su * (k + 1));
         const int cv = round_to_int(r + sv * (k + 1));
@@ -350,7 +354,8 @@ private:
     }
 
     const DepthView& depth_;
-    const Gradient& gradient_;
+    const std::vector<int>& edges_;
+    GradientTiles& gradient_;  // filled as read: the search reads it only near edges
     const ObjectLabels& objects_;
     const std::optional<Camera>& camera_;
     const Config& config_;
@@ -376,10 +381,10 @@ SupportPlane support_for_search(const DepthView& depth, const std::optional<Came
     return camera ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
 }
 
-std::vector<Candidate> search_pairs(const DepthView& depth, const Gradient& gradient, const ObjectLabels& objects,
-                                    const std::optional<Camera>& camera, const Config& config,
-                                    const SupportPlane& support) {
-    return PairSearch(depth, gradient, objects, camera, config, support).run();
+std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
+                                    const ObjectLabels& objects, const std::optional<Camera>& camera,
+                                    const Config& config, const SupportPlane& support) {
+    return PairSearch(depth, edges, gradient, objects, camera, config, support).run();
 }
 
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
@@ -390,9 +395,10 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config, Workspace& workspace) {
     check_inputs(depth, rgb, camera, config);
-    depth_gradient(depth, workspace.gradient, false);
+    find_edges(depth, static_cast<float>(config.edge_threshold), workspace.edges);
+    workspace.gradient.reset(depth);
     label_objects(depth, rgb, config, workspace.objects, workspace.object_mask);
-    return search_pairs(depth, workspace.gradient, workspace.objects, camera, config,
+    return search_pairs(depth, workspace.edges, workspace.gradient, workspace.objects, camera, config,
                         support_for_search(depth, camera, config));
 }
 

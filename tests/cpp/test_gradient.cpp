@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -137,12 +138,65 @@ bool same_bits(const cv::Mat1f& a, const cv::Mat1f& b) {
            std::memcmp(a.data, b.data, a.total() * sizeof(float)) == 0;
 }
 
+// The interior pixels whose reference magnitude reaches `threshold`, in raster order.
+std::vector<int> reference_edges(const Gradient& g, float threshold) {
+    std::vector<int> edges;
+    for (int r = 1; r + 1 < g.magnitude.rows; ++r)
+        for (int c = 1; c + 1 < g.magnitude.cols; ++c)
+            if (g.magnitude(r, c) >= threshold) edges.push_back(r * g.magnitude.cols + c);
+    return edges;
+}
+
+// find_edges at the report's threshold, at thresholds so small that no bound applies, and at
+// thresholds equal to magnitudes that occur (where >= decides on exact equality).
+void expect_reference_edges(const DepthView& view, const Gradient& slow, const std::string& what) {
+    std::vector<float> thresholds = {0.015f, 1e-3f, 1e-20f, 1e-45f, 3e38f};
+    for (int r = 1; r + 1 < view.rows; r += 7)
+        for (int c = 1; c + 1 < view.cols; c += 11)
+            if (slow.magnitude(r, c) > 0.0f) thresholds.push_back(slow.magnitude(r, c));
+    std::vector<int> edges;
+    for (const float t : thresholds) {
+        find_edges(view, t, edges);
+        EXPECT_EQ(edges, reference_edges(slow, t)) << what << ": edges at threshold " << t;
+    }
+}
+
+// GradientTiles read through windows at random places (the border included) equal the
+// reference inside every window required, after any order of requests.
+void expect_reference_tiles(const DepthView& view, const Gradient& slow, const std::string& what) {
+    GradientTiles tiles;
+    tiles.reset(view);
+    std::mt19937 rng(7);
+    for (int i = 0; i < 40; ++i) {
+        const int r0 = static_cast<int>(rng() % static_cast<unsigned>(view.rows)) - 2;
+        const int c0 = static_cast<int>(rng() % static_cast<unsigned>(view.cols)) - 2;
+        const int r1 = r0 + static_cast<int>(rng() % 5), c1 = c0 + static_cast<int>(rng() % 5);
+        tiles.require(r0, r1, c0, c1);
+        for (int r = std::max(r0, 0); r <= std::min(r1, view.rows - 1); ++r) {
+            for (int c = std::max(c0, 0); c <= std::min(c1, view.cols - 1); ++c) {
+                const Gradient& g = tiles.planes();
+                ASSERT_TRUE(std::memcmp(&g.gx(r, c), &slow.gx(r, c), 4) == 0 &&
+                            std::memcmp(&g.gy(r, c), &slow.gy(r, c), 4) == 0 &&
+                            std::memcmp(&g.magnitude(r, c), &slow.magnitude(r, c), 4) == 0)
+                    << what << ": tiles at (" << r << ", " << c << ")";
+            }
+        }
+    }
+    tiles.require(0, view.rows - 1, 0, view.cols - 1);  // the whole image: the reference planes
+    EXPECT_TRUE(same_bits(tiles.planes().gx, slow.gx) && same_bits(tiles.planes().gy, slow.gy) &&
+                same_bits(tiles.planes().magnitude, slow.magnitude))
+        << what << ": all tiles";
+}
+
+// depth_gradient's planes, find_edges and GradientTiles, each against the reference.
 void expect_reference(const DepthView& view, const std::string& what) {
     const Gradient fast = depth_gradient(view, false);
     const Gradient slow = reference_gradient(view);
     EXPECT_TRUE(same_bits(fast.gx, slow.gx)) << what << ": gx";
     EXPECT_TRUE(same_bits(fast.gy, slow.gy)) << what << ": gy";
     EXPECT_TRUE(same_bits(fast.magnitude, slow.magnitude)) << what << ": magnitude";
+    expect_reference_edges(view, slow, what);
+    expect_reference_tiles(view, slow, what);
 }
 
 // Depths spread over many binades, with every kind of invalid reading sprinkled in.
@@ -222,4 +276,39 @@ TEST(DepthGradient, FastPathsMatchTheReferenceOnRowsWithPaddingAndOnSlices) {
     const DepthView every_other{wide.data(), rows, stride / 2, stride * 4, 8, DepthType::float32};
     expect_reference(padded, "padded rows");
     expect_reference(every_other, "every other column");
+}
+
+TEST(FindEdges, ImagesWithNoInteriorHaveNoEdges) {
+    std::vector<float> d(2 * 7, 0.5f);
+    d[3] = 0.9f;
+    std::vector<int> edges = {42};
+    find_edges(view_of(d, 2, 7), 1e-45f, edges);
+    EXPECT_TRUE(edges.empty());
+    find_edges(view_of(d, 7, 2), 1e-45f, edges);
+    EXPECT_TRUE(edges.empty());
+}
+
+TEST(FindEdges, AStepIsFoundOnBothSidesAndNowhereElse) {
+    // A 10 cm step between columns 19 and 20: central differences of 5 cm at columns 19 and 20.
+    const int rows = 6, cols = 40;
+    std::vector<float> d(static_cast<std::size_t>(rows * cols), 0.6f);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 20; c < cols; ++c) d[static_cast<std::size_t>(r * cols + c)] = 0.5f;
+    std::vector<int> edges;
+    find_edges(view_of(d, rows, cols), 0.015f, edges);
+    std::vector<int> expected;
+    for (int r = 1; r + 1 < rows; ++r) expected.insert(expected.end(), {r * cols + 19, r * cols + 20});
+    EXPECT_EQ(edges, expected);
+}
+
+TEST(GradientTiles, AResetForgetsTheLastFramesTiles) {
+    const auto a = ramp(20, 40, 0.01, 0.0, 1.0), b = ramp(20, 40, 0.0, 0.02, 1.0);
+    GradientTiles tiles;
+    tiles.reset(view_of(a, 20, 40));
+    tiles.require(5, 5, 5, 5);
+    EXPECT_NEAR(tiles.planes().gx(5, 5), 0.01, 1e-7);
+    tiles.reset(view_of(b, 20, 40));
+    tiles.require(5, 5, 5, 5);
+    EXPECT_FLOAT_EQ(tiles.planes().gx(5, 5), 0.0f);
+    EXPECT_NEAR(tiles.planes().gy(5, 5), -0.02, 1e-7);
 }

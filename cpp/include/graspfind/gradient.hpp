@@ -5,6 +5,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
+#include <vector>
+
 namespace graspfind {
 
 struct Gradient {
@@ -27,6 +30,37 @@ Gradient depth_gradient(const DepthView& depth, bool with_direction = true);
 // that keeps one Gradient across frames of one size allocates nothing after the first).
 // The planes are overwritten in place, so `out` must not share them with anything still read.
 void depth_gradient(const DepthView& depth, Gradient& out, bool with_direction = true);
+
+// The edge pixels: exactly the interior pixels (not on the image border, where the magnitude is
+// 0 by definition) where depth_gradient's magnitude is at least `threshold`, as linear indices
+// r * cols + c in raster order, into `out` (cleared first). No plane is written:
+// one pass over the depth discards, eight pixels at a time, every pixel whose squared central
+// differences fall short of the threshold by more than their rounding can explain, and only the
+// rest (the edges and a few near them) get the exact arithmetic.
+void find_edges(const DepthView& depth, float threshold, std::vector<int>& out);
+
+// depth_gradient's gx, gy and magnitude computed only where they are read: in tiles of
+// kTileRows x kTileCols pixels, each the first time a window touching it is required, with
+// depth_gradient's own arithmetic, so every value read equals depth_gradient's to the bit.
+// The search reads the gradient only near edges, a few percent of the image. The planes keep
+// their buffers across frames of one size, so a kept GradientTiles allocates nothing after the first.
+class GradientTiles {
+public:
+    static constexpr int kTileRows = 8, kTileCols = 32;
+
+    //! A new frame: no tile computed yet. The depth must outlive the reads.
+    void reset(const DepthView& depth);
+    //! Computes the tiles the window rows [r0, r1] x columns [c0, c1] (inclusive, clipped to the image) touches.
+    void require(int r0, int r1, int c0, int c1);
+    //! The planes: only values inside required windows are meaningful.
+    const Gradient& planes() const { return planes_; }
+
+private:
+    DepthView depth_;
+    Gradient planes_;
+    int tile_rows_ = 0, tile_cols_ = 0;
+    std::vector<std::uint8_t> done_;
+};
 
 //! Whether a depth reading is usable: finite and positive.
 inline bool valid_depth(double z) {

@@ -20,12 +20,12 @@ namespace graspfind {
 void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                   const Config& config);
 
-// The image-sized planes the pipeline writes on every frame: the gradient, the object mask and
-// the object labels (about 6 MB at 640x480). Kept from one call to the next they are allocated
-// once, not touched fresh (page-faulted) on every frame. One Workspace serves one call at a
-// time: give each thread its own.
+// What the pipeline keeps from one frame to the next: the edge list, the gradient tiles and the
+// object planes. Kept, they are allocated once, not touched fresh (page-faulted) on every
+// frame. One Workspace serves one call at a time: give each thread its own.
 struct Workspace {
-    Gradient gradient;
+    std::vector<int> edges;
+    GradientTiles gradient;
     cv::Mat1b object_mask;
     ObjectLabels objects;
 };
