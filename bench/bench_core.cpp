@@ -296,7 +296,8 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
 
     std::vector<int> edges;
     gf::GradientTiles gradient;
-    gf::ObjectLabels objects;
+    gf::ObjectLabels labels;  // label_objects, the whole image: a reference figure
+    gf::ObjectRegions objects;
     std::vector<gf::Candidate> candidates;
     gf::Similarity similarity;
     std::vector<gf::Score> scores;
@@ -308,14 +309,13 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
         stages.push_back({{"stage", name}, {"timing", to_json(t)}});
         return t;
     };
-    // The stages write into kept planes, as find_grasp does with its Workspace.
-    cv::Mat1b object_mask;
+    // The stages write into kept buffers, as find_grasp does with its Workspace.
     stage("find_edges", [&] { gf::find_edges(depth, static_cast<float>(config.edge_threshold), edges); });
-    stage("label_objects", [&] { gf::label_objects(depth, rgb, config, objects, object_mask); });
     gf::SupportPlane support;  // fitted on every frame with a camera, as find_grasp does
-    stage("support_for_search", [&] { support = gf::support_for_search(depth, camera, config); });
-    stage("search_pairs", [&] {  // with the gradient tiles it reads, computed afresh as on every frame
+    stage("support_plane_for", [&] { support = gf::support_plane_for(depth, rgb, camera, config); });
+    stage("search_pairs", [&] {  // with the gradient tiles and object regions it reads, afresh as on every frame
         gradient.reset(depth);
+        objects.reset(depth, rgb, config, support);
         candidates = gf::search_pairs(depth, edges, gradient, objects, camera, config, support);
     });
     stage("similarity_for+score_candidates", [&] {
@@ -331,6 +331,15 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     cv::Mat sobel, copy;
     const Timing sobel_t = time_it(warmup, runs, [&] { cv::Sobel(src, sobel, CV_32F, 1, 0, 3); });
     const Timing copy_t = time_it(warmup, runs, [&] { src.copyTo(copy); });
+    // What the pipeline's lazy stages replace: the whole-image gradient planes and object labels.
+    gf::Gradient planes;
+    cv::Mat1b object_mask;
+    const Timing planes_t = time_it(warmup, runs, [&] { gf::depth_gradient(depth, planes, false); });
+    const Timing labels_t = time_it(warmup, runs, [&] { gf::label_objects(depth, rgb, config, labels, object_mask); });
+    std::vector<int> object_ids;
+    for (const gf::Candidate& c : candidates) object_ids.push_back(c.object_id);
+    std::sort(object_ids.begin(), object_ids.end());
+    object_ids.erase(std::unique(object_ids.begin(), object_ids.end()), object_ids.end());
 
     return {{"source", f.source},
             {"rows", f.rows},
@@ -338,7 +347,7 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
             {"has_rgb", !f.rgb.empty()},
             {"camera", {{"fx", f.camera.fx}, {"fy", f.camera.fy}, {"cx", f.camera.cx}, {"cy", f.camera.cy}}},
             {"candidates", candidates.size()},
-            {"objects", objects.count},
+            {"objects", object_ids.size()},
             {"grasps", found.size()},
             {"similarity_radius_px", similarity.radius_px},
             {"mean_neighbours_in_radius", mean_neighbours(candidates, similarity.radius_px)},
@@ -347,6 +356,8 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
             {"find_grasp", to_json(whole)},
             {"sobel_x_3x3", to_json(sobel_t)},
             {"copy", to_json(copy_t)},
+            {"whole_image_depth_gradient", to_json(planes_t)},
+            {"whole_image_label_objects", to_json(labels_t)},
             {"find_grasp_over_sobel", whole.median_ms / sobel_t.median_ms},
             {"find_grasp_over_copy", whole.median_ms / copy_t.median_ms}};
 }
@@ -549,6 +560,8 @@ void print_frame(const char* title, const json& f) {
     print_timing_row("find_grasp (whole)", f["find_grasp"], whole);
     print_timing_row("cv::Sobel x, CV_32F, 3x3", f["sobel_x_3x3"], whole);
     print_timing_row("copy of the depth image", f["copy"], whole);
+    print_timing_row("(depth_gradient, all planes)", f["whole_image_depth_gradient"], whole);
+    print_timing_row("(label_objects, whole image)", f["whole_image_label_objects"], whole);
     std::printf("  find_grasp / Sobel = %.1f, find_grasp / copy = %.1f\n\n", f["find_grasp_over_sobel"].get<double>(),
                 f["find_grasp_over_copy"].get<double>());
 }

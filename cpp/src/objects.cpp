@@ -37,82 +37,61 @@ bool in_hue_range(double hue, const HueRange& range) {
                                         : (hue >= range.lo_deg || hue <= range.hi_deg);
 }
 
-// is_object_color, exactly, at a few integer operations for most pixels.
-//
-// Value and saturation depend on the brightest and the darkest channel only, and for a given
-// brightest channel the reference's saturation test (each rounding monotone) passes for a
-// prefix of darkest values: darkest_[max] is the largest darkest channel that passes, found by
-// bisection on the reference's own arithmetic, -1 when none does (value too low or 0).
-// The hue is then computed in float from the integers, within 1e-4 degrees of the reference's
-// double hue (which is within 1e-12 of the exact rational); where that is closer than 0.01
-// degrees to a bound of a hue range, e.g. a hue of exactly 15 degrees, the pixel is decided
-// by the reference itself.
-class ColorTest {
-public:
-    explicit ColorTest(const Config& config) : config_(config) {
-        for (int max = 0; max < 256; ++max) darkest_[static_cast<std::size_t>(max)] = darkest_passing(max);
-        min_chroma_ = 256;
-        for (int max = 0; max < 256; ++max) {
-            const int darkest = darkest_[static_cast<std::size_t>(max)];
-            if (darkest >= 0) min_chroma_ = std::min(min_chroma_, max - darkest);
-        }
-        for (const HueRange& range : config.object_hues) {
-            bounds_.push_back(static_cast<float>(range.lo_deg));
-            bounds_.push_back(static_cast<float>(range.hi_deg));
-        }
-    }
+}  // namespace
 
-    bool operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const {
-        const int max = std::max({r, g, b}), min = std::min({r, g, b});
-        if (min > darkest_[static_cast<std::size_t>(max)]) return false;
-        const float chroma = static_cast<float>(max - min);
-        float hue;  // as the reference: the first channel equal to the maximum decides
-        if (r == max) {
-            hue = 60.0f * static_cast<float>(g - b) / chroma;
-            if (hue < 0.0f) hue += 360.0f;
-        } else if (g == max) {
-            hue = 120.0f + 60.0f * static_cast<float>(b - r) / chroma;
+ColorTest::ColorTest(const Config& config) : config_(config) {
+    for (int max = 0; max < 256; ++max) darkest_[static_cast<std::size_t>(max)] = darkest_passing(max);
+    for (int max = 0; max < 256; ++max) {
+        const int darkest = darkest_[static_cast<std::size_t>(max)];
+        if (darkest >= 0) min_chroma_ = std::min(min_chroma_, max - darkest);
+    }
+    for (const HueRange& range : config.object_hues) {
+        bounds_.push_back(static_cast<float>(range.lo_deg));
+        bounds_.push_back(static_cast<float>(range.hi_deg));
+    }
+}
+
+bool ColorTest::operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const {
+    const int max = std::max({r, g, b}), min = std::min({r, g, b});
+    if (min > darkest_[static_cast<std::size_t>(max)]) return false;
+    const float chroma = static_cast<float>(max - min);
+    float hue;  // as the reference: the first channel equal to the maximum decides
+    if (r == max) {
+        hue = 60.0f * static_cast<float>(g - b) / chroma;
+        if (hue < 0.0f) hue += 360.0f;
+    } else if (g == max) {
+        hue = 120.0f + 60.0f * static_cast<float>(b - r) / chroma;
+    } else {
+        hue = 240.0f + 60.0f * static_cast<float>(r - g) / chroma;
+    }
+    for (const float bound : bounds_) {
+        if (std::abs(hue - bound) < 0.01f) return is_object_color(r, g, b, config_);
+    }
+    return std::any_of(config_.object_hues.begin(), config_.object_hues.end(),
+                       [&](const HueRange& range) { return in_hue_range(hue, range); });
+}
+
+bool ColorTest::value_and_saturation_pass(int max, int min) const {
+    const double value = max / 255.0;
+    const double chroma = value - min / 255.0;
+    return !(value < config_.min_value || value <= 0.0 || chroma / value < config_.min_saturation || chroma <= 0.0);
+}
+
+int ColorTest::darkest_passing(int max) const {
+    if (max == 0 || !value_and_saturation_pass(max, 0)) return -1;
+    int lo = 0, hi = max - 1;  // passes at lo; chroma > 0 needs min < max
+    while (lo < hi) {
+        const int mid = (lo + hi + 1) / 2;
+        if (value_and_saturation_pass(max, mid)) {
+            lo = mid;
         } else {
-            hue = 240.0f + 60.0f * static_cast<float>(r - g) / chroma;
+            hi = mid - 1;
         }
-        for (const float bound : bounds_) {
-            if (std::abs(hue - bound) < 0.01f) return is_object_color(r, g, b, config_);
-        }
-        return std::any_of(config_.object_hues.begin(), config_.object_hues.end(),
-                           [&](const HueRange& range) { return in_hue_range(hue, range); });
     }
+    return lo;
+}
 
-    // No pixel whose brightest and darkest channels differ by less than this passes (a necessary
-    // condition: a passing pixel has min <= darkest_[max], so max - min >= max - darkest_[max]).
-    int min_chroma() const { return min_chroma_; }
-
-private:
-    // is_object_color's value and saturation tests, with its arithmetic.
-    bool value_and_saturation_pass(int max, int min) const {
-        const double value = max / 255.0;
-        const double chroma = value - min / 255.0;
-        return !(value < config_.min_value || value <= 0.0 || chroma / value < config_.min_saturation || chroma <= 0.0);
-    }
-
-    int darkest_passing(int max) const {
-        if (max == 0 || !value_and_saturation_pass(max, 0)) return -1;
-        int lo = 0, hi = max - 1;  // passes at lo; chroma > 0 needs min < max
-        while (lo < hi) {
-            const int mid = (lo + hi + 1) / 2;
-            if (value_and_saturation_pass(max, mid)) {
-                lo = mid;
-            } else {
-                hi = mid - 1;
-            }
-        }
-        return lo;
-    }
-
-    const Config& config_;
-    std::array<int, 256> darkest_{};
-    int min_chroma_ = 256;
-    std::vector<float> bounds_;
-};
+namespace {
 
 // One row of packed RGB: m[c] = 1 where max - min >= min_chroma, else 0. Branch-free, so the
 // compiler vectorizes it; most pixels of a scene (table, background) fail it.
@@ -278,40 +257,45 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
     return out;
 }
 
+ObjectMask::ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support)
+    : depth_(depth), rgb_(rgb), config_(config), support_(support) {
+    if (resolved_object_test(config, rgb) == ObjectTest::color) color_.emplace(config);
+}
+
+bool ObjectMask::operator()(int r, int c) const {
+    if (color_) return (*color_)(rgb_.at(r, c, 0), rgb_.at(r, c, 1), rgb_.at(r, c, 2));
+    if (!support_.found) return false;
+    const double z = depth_.at(r, c);
+    const double z_plane = support_.depth_at(c, r);
+    // Behind the camera, the plane's depth is negative: everything there is in front.
+    const bool in_front = z_plane <= 0.0 || z_plane - z >= config_.foreground_min_height_m;
+    return valid_depth(z) && in_front;
+}
+
+void ObjectMask::fill(cv::Mat1b& mask) const {
+    mask.create(depth_.rows, depth_.cols);  // every pixel is written below
+    if (color_ && rgb_.col_stride == 3 && rgb_.channel_stride == 1) {
+        for (int r = 0; r < depth_.rows; ++r) {
+            color_row(rgb_.data + r * rgb_.row_stride, depth_.cols, *color_, mask.ptr<std::uint8_t>(r));
+        }
+        return;
+    }
+    if (!color_ && !support_.found) {
+        mask.setTo(0);
+        return;
+    }
+    for (int r = 0; r < depth_.rows; ++r) {
+        auto* m = mask.ptr<std::uint8_t>(r);
+        for (int c = 0; c < depth_.cols; ++c) m[c] = (*this)(r, c) ? 1 : 0;
+    }
+}
+
 void label_objects(const DepthView& depth, const RgbView& rgb, const Config& config, ObjectLabels& out,
                    cv::Mat1b& mask) {
-    mask.create(depth.rows, depth.cols);  // every branch below writes every pixel
-    if (resolved_object_test(config, rgb) == ObjectTest::color) {
-        const ColorTest is_object(config);
-        if (rgb.col_stride == 3 && rgb.channel_stride == 1) {
-            for (int r = 0; r < depth.rows; ++r) {
-                color_row(rgb.data + r * rgb.row_stride, depth.cols, is_object, mask.ptr<std::uint8_t>(r));
-            }
-        } else {
-            for (int r = 0; r < depth.rows; ++r) {
-                auto* m = mask.ptr<std::uint8_t>(r);
-                for (int c = 0; c < depth.cols; ++c) {
-                    m[c] = is_object(rgb.at(r, c, 0), rgb.at(r, c, 1), rgb.at(r, c, 2)) ? 1 : 0;
-                }
-            }
-        }
-    } else {
-        const SupportPlane plane = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
-        if (plane.found) {
-            for (int r = 0; r < depth.rows; ++r) {
-                auto* m = mask.ptr<std::uint8_t>(r);
-                for (int c = 0; c < depth.cols; ++c) {
-                    const double z = depth.at(r, c);
-                    const double z_plane = plane.depth_at(c, r);
-                    // Behind the camera, the plane's depth is negative: everything there is in front.
-                    const bool in_front = z_plane <= 0.0 || z_plane - z >= config.foreground_min_height_m;
-                    m[c] = valid_depth(z) && in_front ? 1 : 0;
-                }
-            }
-        } else {
-            mask.setTo(0);
-        }
-    }
+    const SupportPlane support = resolved_object_test(config, rgb) == ObjectTest::foreground
+                                     ? fit_support_plane(depth, config.foreground_min_height_m / 2.0)
+                                     : SupportPlane{};
+    ObjectMask(depth, rgb, config, support).fill(mask);
 
     out.count = 0;
     // cv::connectedComponents labels exactly as cv::connectedComponentsWithStats (the same
@@ -329,6 +313,95 @@ void label_objects(const DepthView& depth, const RgbView& rgb, const Config& con
     if (out.count + 1 < n) {  // else every component is kept and the labels are already 0..count
         for_each_object_pixel(mask, out.labels, [&](int& label) { label = renumber[static_cast<std::size_t>(label)]; });
     }
+}
+
+void ObjectRegions::reset(const DepthView& depth, const RgbView& rgb, const Config& config,
+                          const SupportPlane& support) {
+    if (state_.rows != depth.rows || state_.cols != depth.cols) {
+        state_.create(depth.rows, depth.cols);
+        state_.setTo(0);
+    } else {
+        int* state = state_.ptr<int>(0);  // continuous: created here
+        for (const int i : touched_) state[i] = 0;
+    }
+    touched_.clear();
+    regions_.assign(1, Region{});
+    mask_.emplace(depth, rgb, config, support);
+    min_area_ = config.min_object_area_px;
+}
+
+int ObjectRegions::at(int r, int c) {
+    int& state = state_(r, c);
+    if (state == 0) {
+        if (!(*mask_)(r, c)) {
+            state = -1;
+            touched_.push_back(r * state_.cols + c);
+            return 0;
+        }
+        regions_.push_back(Region{});
+        flood(r, c, static_cast<int>(regions_.size()) - 1);
+    }
+    if (state < 0) return 0;
+    return regions_[static_cast<std::size_t>(state)].area >= min_area_ ? state : 0;
+}
+
+// A scanline flood: the region grows a row run at a time, and each run looks for new runs in the
+// rows above and below, one pixel beyond either end (8-connectivity). Every pixel's mask test is
+// asked once, when its state leaves 0.
+void ObjectRegions::flood(int r, int c, int region) {
+    const int cols = state_.cols;
+    Region& out = regions_[static_cast<std::size_t>(region)];
+    out.first_pixel = r * cols + c;
+    stack_.clear();
+    grow_run(r, c, region);
+    while (!stack_.empty()) {
+        const int x1 = stack_.back();
+        stack_.pop_back();
+        const int x0 = stack_.back();
+        stack_.pop_back();
+        const int y = stack_.back();
+        stack_.pop_back();
+        out.area += x1 - x0 + 1;
+        out.first_pixel = std::min(out.first_pixel, y * cols + x0);
+        for (const int ny : {y - 1, y + 1}) {
+            if (ny < 0 || ny >= state_.rows) continue;
+            int* row = state_.ptr<int>(ny);
+            for (int nx = std::max(0, x0 - 1); nx <= std::min(cols - 1, x1 + 1); ++nx) {
+                if (row[nx] != 0) continue;
+                if ((*mask_)(ny, nx)) {
+                    nx = grow_run(ny, nx, region);  // the run's last pixel: the next is off the mask or known
+                } else {
+                    row[nx] = -1;
+                    touched_.push_back(ny * cols + nx);
+                }
+            }
+        }
+    }
+}
+
+// Marks the run through (y, x), a mask pixel whose state is 0, as the region, extending it left
+// and right while the mask holds, and queues it; returns its last column.
+int ObjectRegions::grow_run(int y, int x, int region) {
+    const int cols = state_.cols;
+    int* row = state_.ptr<int>(y);
+    const auto extend = [&](int from, int step) {
+        int end = from;
+        for (int nx = from + step; nx >= 0 && nx < cols && row[nx] == 0; nx += step) {
+            touched_.push_back(y * cols + nx);
+            if (!(*mask_)(y, nx)) {
+                row[nx] = -1;
+                break;
+            }
+            row[nx] = region;
+            end = nx;
+        }
+        return end;
+    };
+    row[x] = region;
+    touched_.push_back(y * cols + x);
+    const int x0 = extend(x, -1), x1 = extend(x, +1);
+    stack_.insert(stack_.end(), {y, x0, x1});
+    return x1;
 }
 
 }  // namespace graspfind

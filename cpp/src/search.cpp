@@ -73,9 +73,8 @@ struct Plane {
 // tests a pair must pass, each a method; from_edge() walks from one edge pixel.
 class PairSearch {
 public:
-    PairSearch(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
-               const ObjectLabels& objects, const std::optional<Camera>& camera, const Config& config,
-               const SupportPlane& support)
+    PairSearch(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient, ObjectRegions& objects,
+               const std::optional<Camera>& camera, const Config& config, const SupportPlane& support)
         : depth_(depth),
           edges_(edges),
           gradient_(gradient),
@@ -102,6 +101,7 @@ public:
         for (const int edge : edges_) {
             if (auto cand = from_edge(edge / cols_, edge % cols_)) out.push_back(*cand);
         }
+        number_objects(out);
         return out;
     }
 
@@ -228,11 +228,11 @@ private:
         const int v0 = static_cast<int>(std::floor(cand.center.y()));
         const int u1 = static_cast<int>(std::ceil(cand.center.x()));
         const int v1 = static_cast<int>(std::ceil(cand.center.y()));
-        cand.object_id = objects_.labels(v0, u0);
+        cand.object_id = objects_.at(v0, u0);
         double z_sum = 0.0;
         int z_count = 0;
         for (const auto& [pu, pv] : {std::pair{u0, v0}, std::pair{u1, v0}, std::pair{u0, v1}, std::pair{u1, v1}}) {
-            if (objects_.labels(pv, pu) != cand.object_id) cand.object_id = 0;
+            if (objects_.at(pv, pu) != cand.object_id) cand.object_id = 0;
             const double z = depth_.at(pv, pu);
             if (valid_depth(z)) {
                 z_sum += z;
@@ -242,6 +242,22 @@ private:
         if (cand.object_id == 0) return false;
         cand.depth = z_count > 0 ? z_sum / z_count : z_fallback;
         return true;
+    }
+
+    // The regions that hold candidates become objects 1, 2, ... in raster order of their first
+    // pixel (the order of label_objects' scan), whatever order the search met them in.
+    void number_objects(std::vector<Candidate>& candidates) const {
+        std::vector<int> regions;
+        for (const Candidate& c : candidates) regions.push_back(c.object_id);
+        std::sort(regions.begin(), regions.end());
+        regions.erase(std::unique(regions.begin(), regions.end()), regions.end());
+        if (regions.empty()) return;
+        std::vector<int> number(static_cast<std::size_t>(regions.back()) + 1, 0);
+        std::sort(regions.begin(), regions.end(),
+                  [&](int a, int b) { return objects_.first_pixel(a) < objects_.first_pixel(b); });
+        for (std::size_t k = 0; k < regions.size(); ++k)
+            number[static_cast<std::size_t>(regions[k])] = static_cast<int>(k) + 1;
+        for (Candidate& c : candidates) c.object_id = number[static_cast<std::size_t>(c.object_id)];
     }
 
     // The pair that starts at edge pixel (r, c), if any.
@@ -356,7 +372,7 @@ private:
     const DepthView& depth_;
     const std::vector<int>& edges_;
     GradientTiles& gradient_;  // filled as read: the search reads it only near edges
-    const ObjectLabels& objects_;
+    ObjectRegions& objects_;   // flooded as asked: the search asks only at candidates' midpoints
     const std::optional<Camera>& camera_;
     const Config& config_;
     const int rows_, cols_;
@@ -377,13 +393,15 @@ double grasp_angle(double du, double dv) {
     return angle;
 }
 
-SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config) {
-    return camera ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
+SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                               const Config& config) {
+    const bool needed = camera || resolved_object_test(config, rgb) == ObjectTest::foreground;
+    return needed ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
 }
 
 std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
-                                    const ObjectLabels& objects, const std::optional<Camera>& camera,
-                                    const Config& config, const SupportPlane& support) {
+                                    ObjectRegions& objects, const std::optional<Camera>& camera, const Config& config,
+                                    const SupportPlane& support) {
     return PairSearch(depth, edges, gradient, objects, camera, config, support).run();
 }
 
@@ -397,9 +415,9 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
     check_inputs(depth, rgb, camera, config);
     find_edges(depth, static_cast<float>(config.edge_threshold), workspace.edges);
     workspace.gradient.reset(depth);
-    label_objects(depth, rgb, config, workspace.objects, workspace.object_mask);
-    return search_pairs(depth, workspace.edges, workspace.gradient, workspace.objects, camera, config,
-                        support_for_search(depth, camera, config));
+    const SupportPlane support = support_plane_for(depth, rgb, camera, config);
+    workspace.objects.reset(depth, rgb, config, support);
+    return search_pairs(depth, workspace.edges, workspace.gradient, workspace.objects, camera, config, support);
 }
 
 }  // namespace graspfind

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <string>
@@ -130,4 +131,104 @@ TEST(LabelObjects, ColorLabelsMatchTheReferenceOnAStridedRgbView) {
     const auto objects = label_objects(s.depth_view(), view, config);
     EXPECT_TRUE(same(objects.labels, reference_color_labels(s.rgb_view(), config)));
     EXPECT_EQ(objects.count, 2);  // the 4 x 4 box is below min_object_area_px
+}
+
+namespace {
+
+// Asks `regions` about every pixel, in a shuffled order, and checks the answers against
+// label_objects' labels: the same pixels off the objects, one region per label and one label
+// per region, and each region's first pixel the label's first in raster order.
+void expect_regions_match_labels(ObjectRegions& regions, const DepthView& depth, const RgbView& rgb,
+                                 const Config& config, std::uint32_t seed, const std::string& what) {
+    const ObjectLabels objects = label_objects(depth, rgb, config);
+    const SupportPlane support = resolved_object_test(config, rgb) == ObjectTest::foreground
+                                     ? fit_support_plane(depth, config.foreground_min_height_m / 2.0)
+                                     : SupportPlane{};
+    regions.reset(depth, rgb, config, support);
+    std::vector<int> order(static_cast<std::size_t>(depth.rows * depth.cols));
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::shuffle(order.begin(), order.end(), std::mt19937(seed));
+    std::vector<int> label_of_region(order.size() + 1, -1), first_of_label(objects.count + 1, -1);
+    std::size_t mismatches = 0;
+    for (const int i : order) {
+        const int r = i / depth.cols, c = i % depth.cols;
+        const int region = regions.at(r, c), label = objects.labels(r, c);
+        int& seen = label_of_region[static_cast<std::size_t>(region)];
+        const bool ok = (region == 0) == (label == 0) && (region == 0 || seen == -1 || seen == label);
+        if (region != 0) seen = label;
+        if (!ok && ++mismatches <= 3) ADD_FAILURE() << what << ": pixel (" << r << ", " << c << ")";
+    }
+    EXPECT_EQ(mismatches, 0u) << what;
+    for (int i = static_cast<int>(order.size()) - 1; i >= 0; --i) {
+        const int label = objects.labels(i / depth.cols, i % depth.cols);
+        if (label != 0) first_of_label[static_cast<std::size_t>(label)] = i;
+    }
+    std::vector<int> labels_seen;
+    for (std::size_t region = 1; region < label_of_region.size(); ++region) {
+        const int label = label_of_region[region];
+        if (label <= 0) continue;
+        labels_seen.push_back(label);
+        EXPECT_EQ(regions.first_pixel(static_cast<int>(region)), first_of_label[static_cast<std::size_t>(label)])
+            << what << ": region " << region;
+    }
+    std::sort(labels_seen.begin(), labels_seen.end());
+    EXPECT_EQ(std::adjacent_find(labels_seen.begin(), labels_seen.end()), labels_seen.end()) << what;
+    EXPECT_EQ(labels_seen.size(), static_cast<std::size_t>(objects.count)) << what;
+}
+
+// Blobs of random colours (and of every shape the grid leaves, borders included) on grey.
+std::vector<std::uint8_t> blob_rgb(int rows, int cols, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            const bool blob = ((r / 6) * 7 + (c / 5) * 3) % 5 < 2 || (r * c) % 97 == 0;
+            for (int k = 0; k < 3; ++k)
+                rgb[static_cast<std::size_t>((r * cols + c) * 3 + k)] =
+                    static_cast<std::uint8_t>(blob ? (k == 0 ? 200 + rng() % 56 : rng() % 120) : 100 + rng() % 8);
+        }
+    }
+    return rgb;
+}
+
+}  // namespace
+
+TEST(ObjectRegions, AskedEverywhereTheyAreLabelObjectsComponents) {
+    const int rows = 90, cols = 130;
+    const float z = 0.5f;
+    ObjectRegions regions;  // one for every frame: each reset must forget the last
+    for (const std::uint32_t seed : {1u, 2u}) {
+        const auto rgb = blob_rgb(rows, cols, seed);
+        for (const int area : {1, 30, 400}) {
+            Config config = color_config();
+            config.min_object_area_px = area;
+            expect_regions_match_labels(regions, flat_depth(z, rows, cols), view_of(rgb, rows, cols), config, seed,
+                                        "seed " + std::to_string(seed) + " area " + std::to_string(area));
+        }
+    }
+}
+
+TEST(ObjectRegions, MatchLabelObjectsOnAStridedRgbViewAndInDepthOnlyScenes) {
+    test::Scene s;
+    s.tilt_du = 2e-4;
+    s.boxes = {{40, 40, 30, 30, 0.2}, {110, 70, 25, 40, 0.0, 0.05, 200, 30, 30}, {80, 100, 4, 4}, {0, 60, 20, 20}};
+    s.render();
+    std::vector<std::uint8_t> planar(s.rgb.size());
+    const std::size_t plane = static_cast<std::size_t>(s.rows * s.cols);
+    for (std::size_t i = 0; i < plane; ++i)
+        for (std::size_t k = 0; k < 3; ++k) planar[k * plane + i] = s.rgb[3 * i + k];
+    const RgbView view{planar.data(), s.rows, s.cols, s.cols, 1, static_cast<std::ptrdiff_t>(plane)};
+    ObjectRegions regions;
+    expect_regions_match_labels(regions, s.depth_view(), view, color_config(), 3, "planar rgb");
+    expect_regions_match_labels(regions, s.depth_view(), RgbView{}, Config{}, 4, "depth only");
+}
+
+TEST(ObjectRegions, ANewFrameSizeStartsAfresh) {
+    ObjectRegions regions;
+    const float z = 0.5f;
+    const Config config = color_config();
+    const auto small = blob_rgb(20, 30, 5), large = blob_rgb(40, 50, 6);
+    expect_regions_match_labels(regions, flat_depth(z, 20, 30), view_of(small, 20, 30), config, 5, "small");
+    expect_regions_match_labels(regions, flat_depth(z, 40, 50), view_of(large, 40, 50), config, 6, "large");
+    expect_regions_match_labels(regions, flat_depth(z, 20, 30), view_of(small, 20, 30), config, 7, "small again");
 }

@@ -6,6 +6,11 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
 namespace graspfind {
 
 // The supporting plane (the table) as inverse depth affine in the pixel: 1/z = a u + b v + c.
@@ -25,6 +30,55 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m);
 // least min_saturation and value at least min_value (HSV as in OpenCV, hue in degrees).
 bool is_object_color(std::uint8_t r, std::uint8_t g, std::uint8_t b, const Config& config);
 
+// is_object_color, exactly, at a few integer operations for most pixels.
+//
+// Value and saturation depend on the brightest and the darkest channel only, and for a given
+// brightest channel the reference's saturation test (each rounding monotone) passes for a
+// prefix of darkest values: darkest_[max] is the largest darkest channel that passes, found by
+// bisection on the reference's own arithmetic, -1 when none does (value too low or 0).
+// The hue is then computed in float from the integers, within 1e-4 degrees of the reference's
+// double hue (which is within 1e-12 of the exact rational); where that is closer than 0.01
+// degrees to a bound of a hue range, e.g. a hue of exactly 15 degrees, the pixel is decided
+// by the reference itself. The config must outlive the test.
+class ColorTest {
+public:
+    explicit ColorTest(const Config& config);
+    bool operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const;
+
+    // No pixel whose brightest and darkest channels differ by less than this passes (a necessary
+    // condition: a passing pixel has min <= darkest_[max], so max - min >= max - darkest_[max]).
+    int min_chroma() const { return min_chroma_; }
+
+private:
+    bool value_and_saturation_pass(int max, int min) const;  // is_object_color's, with its arithmetic
+    int darkest_passing(int max) const;
+
+    const Config& config_;
+    std::array<int, 256> darkest_{};
+    int min_chroma_ = 256;
+    std::vector<float> bounds_;
+};
+
+// The object mask's test: the colour test on the RGB image or, for objects of any colour, the
+// foreground test (a valid depth at least foreground_min_height_m in front of the supporting
+// plane; nothing when no plane was found), as resolved_object_test decides. label_objects and
+// ObjectRegions both ask it. The images, config and plane must outlive it.
+class ObjectMask {
+public:
+    //! `support`: fit_support_plane(depth, foreground_min_height_m / 2), read by the foreground test only.
+    ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support);
+    bool operator()(int r, int c) const;
+    //! The whole mask, 1 on object pixels and 0 elsewhere (a row at a time where the layout allows).
+    void fill(cv::Mat1b& mask) const;
+
+private:
+    const DepthView& depth_;
+    const RgbView& rgb_;
+    const Config& config_;
+    const SupportPlane& support_;
+    std::optional<ColorTest> color_;  // the colour test, or none: the foreground test
+};
+
 // Object regions: 8-connected components of the object mask (colour or foreground, as
 // `config.object_test` and the presence of `rgb` decide), components smaller than
 // min_object_area_px dropped. Label 0 is "no object", objects are 1..count.
@@ -38,6 +92,37 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
 // when their size already matches, so a caller that keeps them across frames allocates nothing.
 void label_objects(const DepthView& depth, const RgbView& rgb, const Config& config, ObjectLabels& out,
                    cv::Mat1b& mask);
+
+// label_objects' objects, found only where they are asked about (the pipeline's path): the first
+// question about a pixel of an object floods the object (its 8-connected component of the
+// ObjectMask), so a frame costs the area of the objects its candidates touch, not the image's.
+// The state plane stays allocated across frames of one size; a new frame clears only the pixels
+// the last one touched.
+class ObjectRegions {
+public:
+    //! A new frame. The images, config and plane must outlive the questions (see ObjectMask).
+    void reset(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support);
+    // The region at pixel (r, c): 0 off the objects (outside the mask, or in a component smaller
+    // than min_object_area_px); else the region's number, 1, 2, ... in the order first asked about.
+    int at(int r, int c);
+    //! The first pixel of a region in raster order, r * cols + c: its place in label_objects' scan.
+    int first_pixel(int region) const { return regions_[static_cast<std::size_t>(region)].first_pixel; }
+
+private:
+    void flood(int r, int c, int region);
+    int grow_run(int y, int x, int region);
+
+    struct Region {
+        int area = 0;
+        int first_pixel = 0;
+    };
+    std::optional<ObjectMask> mask_;
+    int min_area_ = 0;
+    cv::Mat1i state_;              // 0 not yet asked, -1 off the mask, else the region
+    std::vector<int> touched_;     // every pixel whose state is not 0, to clear on reset
+    std::vector<int> stack_;       // the flood's runs to look beside: (row, first column, last column)
+    std::vector<Region> regions_;  // index 0 unused
+};
 
 //! The object test actually used: `automatic` resolved by whether an RGB image is given.
 ObjectTest resolved_object_test(const Config& config, const RgbView& rgb);

@@ -21,13 +21,12 @@ void check_inputs(const DepthView& depth, const RgbView& rgb, const std::optiona
                   const Config& config);
 
 // What the pipeline keeps from one frame to the next: the edge list, the gradient tiles and the
-// object planes. Kept, they are allocated once, not touched fresh (page-faulted) on every
+// object regions. Kept, they are allocated once, not touched fresh (page-faulted) on every
 // frame. One Workspace serves one call at a time: give each thread its own.
 struct Workspace {
     std::vector<int> edges;
     GradientTiles gradient;
-    cv::Mat1b object_mask;
-    ObjectLabels objects;
+    ObjectRegions objects;
 };
 
 // The calling thread's own Workspace, kept for the thread's lifetime (thread_local, so calls

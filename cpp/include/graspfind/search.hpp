@@ -34,17 +34,19 @@ struct Workspace;  // pipeline.hpp
 //! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
 double grasp_angle(double du, double dv);
 
-// The search from the edge pixels (find_edges, raster order) on the gradient, read where needed,
-// and the object labels (the pipeline's path). With a camera
+// The search from the edge pixels (find_edges, raster order) on the gradient and the object
+// regions, both computed where read (the pipeline's path). With a camera
 // and a found supporting plane (support_for_search), only surfaces within max_surface_slope of
 // that plane are grasped across (top faces; not the side faces a tilted camera sees). No
 // default: a forgotten plane silently turned that test off once (the bench's staged path).
 std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
-                                    const ObjectLabels& objects, const std::optional<Camera>& camera,
-                                    const Config& config, const SupportPlane& support);
+                                    ObjectRegions& objects, const std::optional<Camera>& camera, const Config& config,
+                                    const SupportPlane& support);
 
-//! The supporting plane the search needs: fitted only when a camera is given.
-SupportPlane support_for_search(const DepthView& depth, const std::optional<Camera>& camera, const Config& config);
+// The supporting plane, fitted once for both its readers: the search's slope test (with a
+// camera) and the foreground object test (when resolved_object_test gives foreground).
+SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                               const Config& config);
 
 // The whole stage from the images: gradient, object labels, search.
 // The planes live in the calling thread's workspace (pipeline.hpp), or in the one given.
