@@ -315,21 +315,11 @@ void GradientTiles::reset(const DepthView& depth) {
     done_.assign(static_cast<std::size_t>(tile_rows_) * static_cast<std::size_t>(tile_cols_), 0);
 }
 
-void GradientTiles::require(int r0, int r1, int c0, int c1) {
-    r0 = std::max(r0, 0);
-    c0 = std::max(c0, 0);
-    r1 = std::min(r1, depth_.rows - 1);
-    c1 = std::min(c1, depth_.cols - 1);
-    for (int tr = r0 / kTileRows; tr <= r1 / kTileRows && r0 <= r1; ++tr) {
-        for (int tc = c0 / kTileCols; tc <= c1 / kTileCols && c0 <= c1; ++tc) {
-            std::uint8_t& done = done_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
-                                       static_cast<std::size_t>(tc)];
-            if (done) continue;
-            gradient_window(depth_, planes_, tr * kTileRows, std::min((tr + 1) * kTileRows, depth_.rows),
-                            tc * kTileCols, std::min((tc + 1) * kTileCols, depth_.cols));
-            done = 1;
-        }
-    }
+void GradientTiles::compute_tile(int tile_row, int tile_col) {
+    gradient_window(depth_, planes_, tile_row * kTileRows, std::min((tile_row + 1) * kTileRows, depth_.rows),
+                    tile_col * kTileCols, std::min((tile_col + 1) * kTileCols, depth_.cols));
+    done_[static_cast<std::size_t>(tile_row) * static_cast<std::size_t>(tile_cols_) +
+          static_cast<std::size_t>(tile_col)] = 1;
 }
 
 Gradient depth_gradient(const DepthView& depth, bool with_direction) {

@@ -49,6 +49,17 @@ ColorTest::ColorTest(const Config& config) : config_(config) {
         bounds_.push_back(static_cast<float>(range.lo_deg));
         bounds_.push_back(static_cast<float>(range.hi_deg));
     }
+    // A bin holds one answer when no bound lies within 0.02 degrees of it: membership is then
+    // constant across it, and no hue in it is near enough a bound for the reference's check.
+    for (std::size_t k = 0; k < hue_bins_.size(); ++k) {
+        const double lo = static_cast<double>(k) / kBinsPerDegree, hi = (static_cast<double>(k) + 1) / kBinsPerDegree;
+        const bool near_bound = std::any_of(bounds_.begin(), bounds_.end(),
+                                            [&](float bound) { return bound >= lo - 0.02 && bound <= hi + 0.02; });
+        const double centre = (lo + hi) / 2;
+        const bool in = std::any_of(config.object_hues.begin(), config.object_hues.end(),
+                                    [&](const HueRange& range) { return in_hue_range(centre, range); });
+        hue_bins_[k] = near_bound ? kNearBound : (in ? kInside : kOutside);
+    }
 }
 
 bool ColorTest::operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const {
@@ -64,6 +75,9 @@ bool ColorTest::operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const
     } else {
         hue = 240.0f + 60.0f * static_cast<float>(r - g) / chroma;
     }
+    const auto bin = static_cast<std::size_t>(hue * static_cast<float>(kBinsPerDegree));  // hue in [0, 360]
+    const std::uint8_t answer = hue_bins_[std::min(bin, hue_bins_.size() - 1)];
+    if (answer != kNearBound) return answer == kInside;
     for (const float bound : bounds_) {
         if (std::abs(hue - bound) < 0.01f) return is_object_color(r, g, b, config_);
     }
@@ -322,9 +336,11 @@ void ObjectRegions::reset(const DepthView& depth, const RgbView& rgb, const Conf
         state_.setTo(0);
     } else {
         int* state = state_.ptr<int>(0);  // continuous: created here
-        for (const int i : touched_) state[i] = 0;
+        for (const int i : off_mask_) state[i] = 0;
+        for (std::size_t k = 0; k < runs_.size(); k += 2) std::fill(state + runs_[k], state + runs_[k + 1] + 1, 0);
     }
-    touched_.clear();
+    off_mask_.clear();
+    runs_.clear();
     regions_.assign(1, Region{});
     mask_.emplace(depth, rgb, config, support);
     min_area_ = config.min_object_area_px;
@@ -335,7 +351,7 @@ int ObjectRegions::at(int r, int c) {
     if (state == 0) {
         if (!(*mask_)(r, c)) {
             state = -1;
-            touched_.push_back(r * state_.cols + c);
+            off_mask_.push_back(r * state_.cols + c);
             return 0;
         }
         regions_.push_back(Region{});
@@ -372,7 +388,7 @@ void ObjectRegions::flood(int r, int c, int region) {
                     nx = grow_run(ny, nx, region);  // the run's last pixel: the next is off the mask or known
                 } else {
                     row[nx] = -1;
-                    touched_.push_back(ny * cols + nx);
+                    off_mask_.push_back(ny * cols + nx);
                 }
             }
         }
@@ -387,9 +403,9 @@ int ObjectRegions::grow_run(int y, int x, int region) {
     const auto extend = [&](int from, int step) {
         int end = from;
         for (int nx = from + step; nx >= 0 && nx < cols && row[nx] == 0; nx += step) {
-            touched_.push_back(y * cols + nx);
             if (!(*mask_)(y, nx)) {
                 row[nx] = -1;
+                off_mask_.push_back(y * cols + nx);
                 break;
             }
             row[nx] = region;
@@ -398,9 +414,9 @@ int ObjectRegions::grow_run(int y, int x, int region) {
         return end;
     };
     row[x] = region;
-    touched_.push_back(y * cols + x);
     const int x0 = extend(x, -1), x1 = extend(x, +1);
     stack_.insert(stack_.end(), {y, x0, x1});
+    runs_.insert(runs_.end(), {y * cols + x0, y * cols + x1});
     return x1;
 }
 

@@ -40,7 +40,10 @@ private:
 };
 
 double angle_difference_mod_pi(double a, double b) {
-    const double d = std::fmod(std::abs(a - b), M_PI);
+    // Angles in [0, pi), as the search gives them, differ by less than pi, where fmod is the
+    // identity: the libm call (a third of scoring's time) is only for angles given from outside.
+    const double difference = std::abs(a - b);
+    const double d = difference < M_PI ? difference : std::fmod(difference, M_PI);
     return std::min(d, M_PI - d);
 }
 

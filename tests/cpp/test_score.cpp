@@ -72,6 +72,16 @@ TEST(SimilarityScore, CountsOnlyCandidatesCloseInCentreAngleAndWidth) {
     EXPECT_EQ(s[4].support, 0);
 }
 
+TEST(SimilarityScore, AnglesOutsideZeroToPiAreComparedModPi) {
+    // A caller's candidates may carry any angle: 3 pi + 0.05 is the grasp at 0.05, -0.05 the one at pi - 0.05.
+    const Similarity s = tolerances();
+    EXPECT_TRUE(similar(at(0, 0, 0.0), at(1, 0, 3 * M_PI + 0.05), s));
+    EXPECT_TRUE(similar(at(0, 0, 0.02), at(1, 0, -0.05), s));
+    EXPECT_TRUE(similar(at(0, 0, M_PI - 0.02), at(1, 0, 2 * M_PI + 0.01), s));
+    EXPECT_FALSE(similar(at(0, 0, 0.0), at(1, 0, 3 * M_PI + 1.0), s));
+    EXPECT_FALSE(similar(at(0, 0, 0.0), at(1, 0, M_PI / 2), s));
+}
+
 TEST(SimilarityScore, TheCentralGraspOfAGroupWinsThroughItsRanges) {
     // The report's figure: grasps side by side along the jaw axis. Angle 0 closes vertically,
     // so the jaw axis is the image's u axis. With a radius covering the group, every grasp

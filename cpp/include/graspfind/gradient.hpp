@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -51,11 +52,27 @@ public:
     //! A new frame: no tile computed yet. The depth must outlive the reads.
     void reset(const DepthView& depth);
     //! Computes the tiles the window rows [r0, r1] x columns [c0, c1] (inclusive, clipped to the image) touches.
-    void require(int r0, int r1, int c0, int c1);
+    void require(int r0, int r1, int c0, int c1) {
+        // Inline: the search asks about ten thousand times a frame, nearly always for done tiles.
+        r0 = std::max(r0, 0);
+        c0 = std::max(c0, 0);
+        r1 = std::min(r1, depth_.rows - 1);
+        c1 = std::min(c1, depth_.cols - 1);
+        if (r0 > r1 || c0 > c1) return;
+        for (int tr = r0 / kTileRows; tr <= r1 / kTileRows; ++tr) {
+            const std::uint8_t* done =
+                done_.data() + static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_);
+            for (int tc = c0 / kTileCols; tc <= c1 / kTileCols; ++tc) {
+                if (!done[tc]) compute_tile(tr, tc);
+            }
+        }
+    }
     //! The planes: only values inside required windows are meaningful.
     const Gradient& planes() const { return planes_; }
 
 private:
+    void compute_tile(int tile_row, int tile_col);
+
     DepthView depth_;
     Gradient planes_;
     int tile_rows_ = 0, tile_cols_ = 0;

@@ -39,7 +39,8 @@ bool is_object_color(std::uint8_t r, std::uint8_t g, std::uint8_t b, const Confi
 // The hue is then computed in float from the integers, within 1e-4 degrees of the reference's
 // double hue (which is within 1e-12 of the exact rational); where that is closer than 0.01
 // degrees to a bound of a hue range, e.g. a hue of exactly 15 degrees, the pixel is decided
-// by the reference itself. The config must outlive the test.
+// by the reference itself. Hues in quarter-degree bins with no bound near them are answered
+// from a table. The config must outlive the test.
 class ColorTest {
 public:
     explicit ColorTest(const Config& config);
@@ -53,8 +54,12 @@ private:
     bool value_and_saturation_pass(int max, int min) const;  // is_object_color's, with its arithmetic
     int darkest_passing(int max) const;
 
+    static constexpr int kBinsPerDegree = 4;
+    enum : std::uint8_t { kOutside, kInside, kNearBound };
+
     const Config& config_;
     std::array<int, 256> darkest_{};
+    std::array<std::uint8_t, 360 * kBinsPerDegree + 1> hue_bins_{};  // the last: hue 360 exactly
     int min_chroma_ = 256;
     std::vector<float> bounds_;
 };
@@ -119,7 +124,8 @@ private:
     std::optional<ObjectMask> mask_;
     int min_area_ = 0;
     cv::Mat1i state_;              // 0 not yet asked, -1 off the mask, else the region
-    std::vector<int> touched_;     // every pixel whose state is not 0, to clear on reset
+    std::vector<int> off_mask_;    // pixels whose state is -1, and
+    std::vector<int> runs_;        // the regions' runs (first, last pixel): what reset clears
     std::vector<int> stack_;       // the flood's runs to look beside: (row, first column, last column)
     std::vector<Region> regions_;  // index 0 unused
 };
