@@ -277,7 +277,15 @@ ObjectMask::ObjectMask(const DepthView& depth, const RgbView& rgb, const Config&
 }
 
 bool ObjectMask::operator()(int r, int c) const {
-    if (color_) return (*color_)(rgb_.at(r, c, 0), rgb_.at(r, c, 1), rgb_.at(r, c, 2));
+    if (color_) {
+        const std::uint8_t red = rgb_.at(r, c, 0), green = rgb_.at(r, c, 1), blue = rgb_.at(r, c, 2);
+        const auto key = static_cast<std::uint32_t>(red | green << 8 | blue << 16);
+        if (key != last_rgb_) {
+            last_rgb_ = key;
+            last_answer_ = (*color_)(red, green, blue);
+        }
+        return last_answer_;
+    }
     if (!support_.found) return false;
     const double z = depth_.at(r, c);
     const double z_plane = support_.depth_at(c, r);

@@ -6,8 +6,61 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace graspfind {
 namespace {
+
+// Over the 5 x 5 window at (y0, x0): adds to sx and sy, in raster order, the gradients that
+// agree with (gx0, gy0) (gx gx0 + gy gy0 > 0). The scalar loop and the four-lane one do the same
+// arithmetic in the same order; the lanes add +0.0 for a gradient that does not agree, which
+// leaves a sum unchanged (no plane holds -0.0, so no sum is ever -0.0).
+void add_agreeing_scalar(const Gradient& g, int y0, int y1, int x0, int x1, double gx0, double gy0, double& sx,
+                         double& sy) {
+    for (int y = y0; y <= y1; ++y) {
+        const float* gx = g.gx.ptr<float>(y);
+        const float* gy = g.gy.ptr<float>(y);
+        for (int x = x0; x <= x1; ++x) {
+            if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
+                sx += gx[x];
+                sy += gy[x];
+            }
+        }
+    }
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define GRASPFIND_SEARCH_AVX2 1
+__attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, int y0, int x0, double gx0, double gy0,
+                                                           double& sx, double& sy) {
+    const __m256d ex = _mm256_set1_pd(gx0), ey = _mm256_set1_pd(gy0), zero = _mm256_setzero_pd();
+    alignas(32) double xs[4], ys[4];
+    for (int y = y0; y < y0 + 5; ++y) {
+        const float* gx = g.gx.ptr<float>(y) + x0;
+        const float* gy = g.gy.ptr<float>(y) + x0;
+        const __m256d a = _mm256_cvtps_pd(_mm_loadu_ps(gx)), b = _mm256_cvtps_pd(_mm_loadu_ps(gy));
+        const __m256d agree =
+            _mm256_cmp_pd(_mm256_add_pd(_mm256_mul_pd(a, ex), _mm256_mul_pd(b, ey)), zero, _CMP_GT_OQ);
+        _mm256_store_pd(xs, _mm256_and_pd(a, agree));
+        _mm256_store_pd(ys, _mm256_and_pd(b, agree));
+        for (int k = 0; k < 4; ++k) {
+            sx += xs[k];
+            sy += ys[k];
+        }
+        if (gx[4] * gx0 + gy[4] * gy0 > 0.0) {
+            sx += gx[4];
+            sy += gy[4];
+        }
+    }
+}
+
+bool have_avx2() {
+    static const bool yes = __builtin_cpu_supports("avx2");
+    return yes;
+}
+#endif
 
 // Least-squares line w(s) = a + b s through the inverse depths walked so far.
 class LineFit {
@@ -38,11 +91,6 @@ inline int round_to_int(double x) {
     const int i = static_cast<int>(x);
     const double fraction = x - static_cast<double>(i);
     return fraction >= 0.5 ? i + 1 : (fraction <= -0.5 ? i - 1 : i);
-}
-
-// Angle between two unit vectors, in [0, pi].
-double angle_between(double ax, double ay, double bx, double by) {
-    return std::acos(std::clamp(ax * bx + ay * by, -1.0, 1.0));
 }
 
 struct Limits {
@@ -86,7 +134,8 @@ public:
           threshold_(static_cast<float>(config.edge_threshold)),
           cone_sine_(std::sin(std::atan(config.friction_coef))),
           diagonal_px_(std::hypot(depth.rows, depth.cols)),
-          min_cos_to_support_(std::cos(config.max_surface_slope)) {
+          min_cos_to_support_(std::cos(config.max_surface_slope)),
+          cos_antipodal_(std::cos(config.antipodal_tolerance)) {
         // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
         // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
         if (camera && support.found) {
@@ -116,16 +165,15 @@ private:
         const int y0 = std::max(0, r - 2), y1 = std::min(rows_ - 1, r + 2);
         const int x0 = std::max(0, c - 2), x1 = std::min(cols_ - 1, c + 2);
         gradient_.require(y0, y1, x0, x1);
-        for (int y = y0; y <= y1; ++y) {
-            const float* gx = gradient_.planes().gx.ptr<float>(y);
-            const float* gy = gradient_.planes().gy.ptr<float>(y);
-            for (int x = x0; x <= x1; ++x) {
-                if (gx[x] * gx0 + gy[x] * gy0 > 0.0) {
-                    sx += gx[x];
-                    sy += gy[x];
-                }
-            }
+#ifdef GRASPFIND_SEARCH_AVX2
+        if (y1 - y0 == 4 && x1 - x0 == 4 && have_avx2()) {
+            add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
+        } else {
+            add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
         }
+#else
+        add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
+#endif
         const double m = std::hypot(sx, sy);
         if (!(m > 0.0)) return false;
         nu = sx / m;
@@ -163,6 +211,16 @@ private:
         return true;
     }
 
+    // Whether the angle between two unit vectors with dot product `dot`, acos(clamp(dot, -1, 1)),
+    // exceeds antipodal_tolerance. Where dot is clearly off cos(tolerance), the comparison of
+    // the two decides (acos and cos are each within an ulp or two, and 1e-9 in dot is at least
+    // 1e-9 in angle); only near the boundary is acos itself computed.
+    bool beyond_antipodal_tolerance(double dot) const {
+        if (dot < cos_antipodal_ - 1e-9) return true;
+        if (dot > cos_antipodal_ + 1e-9) return false;
+        return std::acos(std::clamp(dot, -1.0, 1.0)) > config_.antipodal_tolerance;
+    }
+
     // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
     // pad needs: at half that length along the edge on both sides the normal still agrees.
     // This rejects box corners, whose smoothed normal points along the diagonal. `normal_of`
@@ -174,7 +232,7 @@ private:
             const int y = round_to_int(r + side * nu * half_length_px);
             if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_) return false;
             double mu, mv;
-            if (!normal_of(y, x, nu, nv, mu, mv) || angle_between(mu, mv, nu, nv) > config_.antipodal_tolerance) {
+            if (!normal_of(y, x, nu, nv, mu, mv) || beyond_antipodal_tolerance(mu * nu + mv * nv)) {
                 return false;
             }
         }
@@ -380,6 +438,7 @@ private:
     const double cone_sine_;
     const double diagonal_px_;
     const double min_cos_to_support_;
+    const double cos_antipodal_;
     std::optional<Eigen::Vector3d> support_normal_;
 };
 

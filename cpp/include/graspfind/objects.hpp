@@ -82,6 +82,10 @@ private:
     const Config& config_;
     const SupportPlane& support_;
     std::optional<ColorTest> color_;  // the colour test, or none: the foreground test
+    // A face of one colour repeats it pixel after pixel (a flood walks along it): the last
+    // colour's answer is kept. Not a 24-bit colour: nothing asked yet.
+    mutable std::uint32_t last_rgb_ = 0xFFFFFFFFu;
+    mutable bool last_answer_ = false;
 };
 
 // Object regions: 8-connected components of the object mask (colour or foreground, as
