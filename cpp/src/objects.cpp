@@ -17,6 +17,7 @@ namespace {
 
 struct Sample {
     double u, v, w;  // w = 1 / z
+    double z;        // 1 / w, kept: the inlier test reads it on every draw
 };
 
 // The plane through three samples, or none when they are collinear in (u, v).
@@ -29,7 +30,7 @@ std::optional<Eigen::Vector3d> plane_through(const Sample& s0, const Sample& s1,
 
 bool inlier(const Eigen::Vector3d& p, const Sample& s, double tolerance_m) {
     const double w = p[0] * s.u + p[1] * s.v + p[2];
-    return w > 0.0 && std::abs(1.0 / w - 1.0 / s.w) <= tolerance_m;
+    return w > 0.0 && std::abs(1.0 / w - s.z) <= tolerance_m;
 }
 
 bool in_hue_range(double hue, const HueRange& range) {
@@ -51,14 +52,21 @@ ColorTest::ColorTest(const Config& config) : config_(config) {
     }
     // A bin holds one answer when no bound lies within 0.02 degrees of it: membership is then
     // constant across it, and no hue in it is near enough a bound for the reference's check.
+    const auto bin_lo = [](std::size_t k) { return static_cast<double>(k) / kBinsPerDegree; };
     for (std::size_t k = 0; k < hue_bins_.size(); ++k) {
-        const double lo = static_cast<double>(k) / kBinsPerDegree, hi = (static_cast<double>(k) + 1) / kBinsPerDegree;
-        const bool near_bound = std::any_of(bounds_.begin(), bounds_.end(),
-                                            [&](float bound) { return bound >= lo - 0.02 && bound <= hi + 0.02; });
-        const double centre = (lo + hi) / 2;
+        const double centre = bin_lo(k) + 0.5 / kBinsPerDegree;
         const bool in = std::any_of(config.object_hues.begin(), config.object_hues.end(),
                                     [&](const HueRange& range) { return in_hue_range(centre, range); });
-        hue_bins_[k] = near_bound ? kNearBound : (in ? kInside : kOutside);
+        hue_bins_[k] = in ? kInside : kOutside;
+    }
+    const double last_bin = static_cast<double>(hue_bins_.size() - 1);
+    for (const float bound : bounds_) {  // the bins within 0.02 degrees of the bound, and one more each side
+        const double first = std::max(std::floor((bound - 0.02) * kBinsPerDegree) - 1, 0.0);
+        const double last = std::min(std::ceil((bound + 0.02) * kBinsPerDegree) + 1, last_bin);
+        for (double k = first; k <= last; ++k) {
+            const auto bin = static_cast<std::size_t>(k);
+            if (bound >= bin_lo(bin) - 0.02 && bound <= bin_lo(bin + 1) + 0.02) hue_bins_[bin] = kNearBound;
+        }
     }
 }
 
@@ -161,7 +169,10 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     for (int r = step / 2; r < depth.rows; r += step) {
         for (int c = step / 2; c < depth.cols; c += step) {
             const double z = depth.at(r, c);
-            if (valid_depth(z)) samples.push_back({static_cast<double>(c), static_cast<double>(r), 1.0 / z});
+            if (valid_depth(z)) {
+                const double w = 1.0 / z;
+                samples.push_back({static_cast<double>(c), static_cast<double>(r), w, 1.0 / w});
+            }
         }
     }
     SupportPlane plane;
@@ -177,8 +188,11 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     for (int iteration = 0; iteration < needed; ++iteration) {
         const auto p = plane_through(pick(), pick(), pick());
         if (!p) continue;
-        const auto inliers = static_cast<std::size_t>(
-            std::count_if(samples.begin(), samples.end(), [&](const Sample& s) { return inlier(*p, s, tolerance_m); }));
+        // Counted until the rest could no longer beat the best: only a better count is kept.
+        std::size_t inliers = 0;
+        for (std::size_t k = 0; k < samples.size() && inliers + (samples.size() - k) > best_inliers; ++k) {
+            inliers += inlier(*p, samples[k], tolerance_m) ? 1 : 0;
+        }
         if (inliers > best_inliers) {
             best_inliers = inliers;
             best = *p;

@@ -47,7 +47,7 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out);
 // their buffers across frames of one size, so a kept GradientTiles allocates nothing after the first.
 class GradientTiles {
 public:
-    static constexpr int kTileRows = 8, kTileCols = 32;
+    static constexpr int kTileRows = 8, kTileCols = 16;
 
     //! A new frame: no tile computed yet. The depth must outlive the reads.
     void reset(const DepthView& depth);
