@@ -17,9 +17,11 @@ public:
     explicit Accumulator(const Candidate& self)
         : center_(self.center), jaw_axis_(std::cos(self.angle), std::sin(self.angle)) {}
 
-    void add(const Candidate& other) {
+    void add(const Candidate& other) { add(other.center.x(), other.center.y()); }
+    //! The other's centre (x, y); the arithmetic of (other - centre).dot(jaw axis).
+    void add(double x, double y) {
         ++support_;
-        const double t = (other.center - center_).dot(jaw_axis_);
+        const double t = (x - center_.x()) * jaw_axis_.x() + (y - center_.y()) * jaw_axis_.y();
         lo_ = std::min(lo_, t);
         hi_ = std::max(hi_, t);
     }
@@ -70,10 +72,29 @@ Similarity similarity_for(const std::vector<Candidate>& candidates, const std::o
     return s;
 }
 
-bool similar(const Candidate& a, const Candidate& b, const Similarity& s) {
-    return (a.center - b.center).squaredNorm() <= s.radius_px * s.radius_px &&
-           std::abs(a.width_px - b.width_px) <= s.width_tolerance_px &&
+namespace {
+
+// What `similar` reads of a candidate, gathered in the hash's cell order, so that a cell's
+// neighbours are read from contiguous memory.
+struct SimilarityFields {
+    double x, y, width, angle;
+};
+
+SimilarityFields fields_of(const Candidate& c) {
+    return {c.center.x(), c.center.y(), c.width_px, c.angle};
+}
+
+// The one definition of similarity: the squared distance is (a - b).squaredNorm()'s arithmetic.
+inline bool similar_fields(const SimilarityFields& a, const SimilarityFields& b, const Similarity& s) {
+    const double dx = a.x - b.x, dy = a.y - b.y;
+    return dx * dx + dy * dy <= s.radius_px * s.radius_px && std::abs(a.width - b.width) <= s.width_tolerance_px &&
            angle_difference_mod_pi(a.angle, b.angle) <= s.angle_tolerance;
+}
+
+}  // namespace
+
+bool similar(const Candidate& a, const Candidate& b, const Similarity& s) {
+    return similar_fields(fields_of(a), fields_of(b), s);
 }
 
 std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, const Similarity& similarity) {
@@ -81,15 +102,23 @@ std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, co
     centers.reserve(candidates.size());
     for (const Candidate& c : candidates) centers.push_back(c.center);
     const SpatialHash hash(centers, similarity.radius_px);
-    std::vector<Score> scores;
-    scores.reserve(candidates.size());
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-        Accumulator acc(candidates[i]);
-        hash.for_each_near(i, [&](std::size_t j) {
-            if (j != i && similar(candidates[i], candidates[j], similarity)) acc.add(candidates[j]);
-        });
-        scores.push_back(acc.score(similarity));
-    }
+    const std::vector<std::size_t>& order = hash.order();
+    std::vector<SimilarityFields> packed;
+    packed.reserve(order.size());
+    for (const std::size_t i : order) packed.push_back(fields_of(candidates[i]));
+    std::vector<Score> scores(candidates.size());
+    hash.for_each_cell([&](SpatialHash::Run members, const SpatialHash::Run* neighbours, int count) {
+        for (std::uint32_t k = members.begin; k < members.end; ++k) {
+            const std::size_t i = order[k];
+            Accumulator acc(candidates[i]);
+            for (int n = 0; n < count; ++n) {
+                for (std::uint32_t m = neighbours[n].begin; m < neighbours[n].end; ++m) {
+                    if (m != k && similar_fields(packed[k], packed[m], similarity)) acc.add(packed[m].x, packed[m].y);
+                }
+            }
+            scores[i] = acc.score(similarity);
+        }
+    });
     return scores;
 }
 

@@ -33,14 +33,36 @@ public:
         }
     }
 
+    // Cell by cell, the same neighbourhoods without a lookup per point: calls
+    // visit(members, neighbours, count) once per occupied cell, `members` the cell's run of
+    // positions in order(), neighbours[0..count) the runs of the occupied cells among the 3x3
+    // around it, itself included.
+    struct Run {
+        std::uint32_t begin, end;
+    };
+    template <typename Visit>
+    void for_each_cell(Visit&& visit) const {
+        Run neighbours[9];
+        for (const auto& [key, members] : runs_) {
+            const Cell home = cells_[order_[members.begin]];
+            int count = 0;
+            for (std::int64_t dy = -1; dy <= 1; ++dy) {
+                for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                    const auto it = runs_.find(this->key({home.x + dx, home.y + dy}));
+                    if (it != runs_.end()) neighbours[count++] = it->second;
+                }
+            }
+            visit(members, static_cast<const Run*>(neighbours), count);
+        }
+    }
+    //! Point indices sorted by cell: a Run's positions index this.
+    const std::vector<std::size_t>& order() const { return order_; }
+
     std::size_t occupied_cells() const { return runs_.size(); }
 
 private:
     struct Cell {
         std::int64_t x, y;
-    };
-    struct Run {
-        std::uint32_t begin, end;
     };
     static std::uint64_t key(Cell cell) {
         // Cells of points inside +-2^31 cells pack without collision.
