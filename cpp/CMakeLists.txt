@@ -8,6 +8,7 @@ add_library(graspfind_core STATIC
   src/score.cpp
   src/select.cpp
   src/pipeline.cpp
+  src/simd.cpp
 )
 add_library(graspfind::core ALIAS graspfind_core)
 target_include_directories(graspfind_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,13 +1,11 @@
 #include "graspfind/gradient.hpp"
 
+#include "cpu.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 
 namespace graspfind {
 namespace {
@@ -72,8 +70,7 @@ void gradient_rows_scalar(const DepthView& depth, Gradient& g, int r0, int r1, i
     }
 }
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define GRASPFIND_GRADIENT_AVX2 1
+#ifdef GRASPFIND_AVX2
 
 // Four pixels at a time in double, the reference's operations in the reference's order
 // (no FMA is enabled, so nothing is fused), except the magnitude: sqrt(dx*dx + dy*dy) instead
@@ -139,15 +136,11 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
     }
 }
 
-bool have_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2");
-    return yes;
-}
 #endif
 
 template <typename T>
 void gradient_contiguous(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
-#ifdef GRASPFIND_GRADIENT_AVX2
+#ifdef GRASPFIND_AVX2
     if (have_avx2()) return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
 #endif
     gradient_rows_scalar<T>(depth, g, r0, r1, c0, c1);
@@ -233,7 +226,7 @@ void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, i
     }
 }
 
-#ifdef GRASPFIND_GRADIENT_AVX2
+#ifdef GRASPFIND_AVX2
 // Eight floats (or four doubles) at a time; a lane that is not below the bound (NaN included)
 // gets the exact test.
 __attribute__((target("avx2"))) int edges_in_row_avx2(const float* above, const float* row, const float* below, int c0,
@@ -279,7 +272,7 @@ void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>&
         const T *above = row_of<T>(depth, r - 1), *row = row_of<T>(depth, r), *below = row_of<T>(depth, r + 1);
         const int index0 = r * depth.cols;
         int c = 1;
-#ifdef GRASPFIND_GRADIENT_AVX2
+#ifdef GRASPFIND_AVX2
         if (have_avx2()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bound, threshold, index0, out);
 #endif
         edges_in_row_scalar(above, row, below, c, depth.cols - 1, bound, threshold, index0, out);

@@ -2,6 +2,8 @@
 
 #include "graspfind/gradient.hpp"
 
+#include "cpu.hpp"
+
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
@@ -125,21 +127,17 @@ void chroma_at_least(const std::uint8_t* p, int cols, int min_chroma, std::uint8
         m[c] = static_cast<std::uint8_t>(hi - lo >= min_chroma);
     }
 }
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#ifdef GRASPFIND_AVX2
 __attribute__((target("avx2"))) void chroma_at_least_avx2(const std::uint8_t* p, int cols, int min_chroma,
                                                           std::uint8_t* m) {
     chroma_at_least<>(p, cols, min_chroma, m);
-}
-bool have_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2");
-    return yes;
 }
 #endif
 
 // The colour mask of one packed RGB row: the cheap necessary test on every pixel, the exact one
 // only inside the eight-pixel words where some pixel passed it.
 void color_row(const std::uint8_t* p, int cols, const ColorTest& is_object, std::uint8_t* m) {
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#ifdef GRASPFIND_AVX2
     if (have_avx2()) {
         chroma_at_least_avx2(p, cols, is_object.min_chroma(), m);
     } else {

@@ -3,12 +3,10 @@
 #include "graspfind/geometry.hpp"
 #include "graspfind/pipeline.hpp"
 
+#include "cpu.hpp"
+
 #include <algorithm>
 #include <cmath>
-
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 
 namespace graspfind {
 namespace {
@@ -31,8 +29,7 @@ void add_agreeing_scalar(const Gradient& g, int y0, int y1, int x0, int x1, doub
     }
 }
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define GRASPFIND_SEARCH_AVX2 1
+#ifdef GRASPFIND_AVX2
 __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, int y0, int x0, double gx0, double gy0,
                                                            double& sx, double& sy) {
     const __m256d ex = _mm256_set1_pd(gx0), ey = _mm256_set1_pd(gy0), zero = _mm256_setzero_pd();
@@ -54,11 +51,6 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
             sy += gy[4];
         }
     }
-}
-
-bool have_avx2() {
-    static const bool yes = __builtin_cpu_supports("avx2");
-    return yes;
 }
 #endif
 
@@ -165,7 +157,7 @@ private:
         const int y0 = std::max(0, r - 2), y1 = std::min(rows_ - 1, r + 2);
         const int x0 = std::max(0, c - 2), x1 = std::min(cols_ - 1, c + 2);
         gradient_.require(y0, y1, x0, x1);
-#ifdef GRASPFIND_SEARCH_AVX2
+#ifdef GRASPFIND_AVX2
         if (y1 - y0 == 4 && x1 - x0 == 4 && have_avx2()) {
             add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
         } else {

@@ -9,6 +9,7 @@ add_executable(graspfind_tests
   test_score.cpp
   test_select.cpp
   test_pipeline.cpp
+  test_simd.cpp
 )
 target_link_libraries(graspfind_tests PRIVATE graspfind::core GTest::gtest GTest::gtest_main)
 target_include_directories(graspfind_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,86 @@
+// The AVX2 kernels against their scalar paths: the same bits, stage by stage and end to end.
+#include "graspfind/gradient.hpp"
+#include "graspfind/pipeline.hpp"
+#include "graspfind/score.hpp"
+#include "graspfind/search.hpp"
+#include "graspfind/simd.hpp"
+
+#include "random_candidates.hpp"
+#include "scenes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+using namespace graspfind;
+
+namespace {
+
+// Runs f with AVX2 off, restoring it after.
+template <typename F>
+auto scalar(F&& f) {
+    set_avx2_enabled(false);
+    auto result = f();
+    set_avx2_enabled(true);
+    return result;
+}
+
+test::Scene boxes_on_a_tilted_table() {
+    test::Scene s;
+    s.rows = 150;
+    s.cols = 203;  // no multiple of the kernels' widths
+    s.tilt_du = 3e-4;
+    s.tilt_dv = -1e-4;
+    s.boxes = {{60, 60, 45, 30, 0.35}, {140, 90, 30, 50, -0.6, 0.04, 200, 30, 30}, {100, 20, 25, 25, 0.1}};
+    s.render();
+    return s;
+}
+
+bool same_bits(const cv::Mat1f& a, const cv::Mat1f& b) {
+    return a.size() == b.size() && std::memcmp(a.data, b.data, a.total() * sizeof(float)) == 0;
+}
+
+void expect_same(const std::vector<Grasp>& a, const std::vector<Grasp>& b, const std::string& what) {
+    const Eigen::MatrixXd x = grasps_to_array(a), y = grasps_to_array(b);
+    ASSERT_EQ(x.rows(), y.rows()) << what;
+    EXPECT_EQ(std::memcmp(x.data(), y.data(), static_cast<std::size_t>(x.size()) * sizeof(double)), 0) << what;
+}
+
+}  // namespace
+
+TEST(Simd, ScalarPathsGiveTheSameGradientAndEdges) {
+    if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
+    const test::Scene s = boxes_on_a_tilted_table();
+    const Gradient fast = depth_gradient(s.depth_view(), false);
+    const Gradient slow = scalar([&] { return depth_gradient(s.depth_view(), false); });
+    EXPECT_TRUE(same_bits(fast.gx, slow.gx) && same_bits(fast.gy, slow.gy) &&
+                same_bits(fast.magnitude, slow.magnitude));
+    std::vector<int> edges;
+    find_edges(s.depth_view(), 0.015f, edges);
+    const auto scalar_edges = scalar([&] {
+        std::vector<int> e;
+        find_edges(s.depth_view(), 0.015f, e);
+        return e;
+    });
+    EXPECT_FALSE(edges.empty());
+    EXPECT_EQ(edges, scalar_edges);
+}
+
+TEST(Simd, ScalarPathsGiveTheSameGraspsWithAndWithoutCameraOrColour) {
+    if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
+    const test::Scene s = boxes_on_a_tilted_table();
+    const Config config;
+    for (const bool with_camera : {false, true}) {
+        for (const bool with_rgb : {false, true}) {
+            const std::optional<Camera> camera =
+                with_camera ? std::optional<Camera>(test::camera_for(s)) : std::nullopt;
+            const RgbView rgb = with_rgb ? s.rgb_view() : RgbView{};
+            const auto fast = find_grasp(s.depth_view(), rgb, camera, config, 12);
+            const auto slow = scalar([&] { return find_grasp(s.depth_view(), rgb, camera, config, 12); });
+            const std::string what = std::string(with_camera ? "camera" : "no camera") + (with_rgb ? ", rgb" : "");
+            EXPECT_FALSE(fast.empty()) << what;
+            expect_same(fast, slow, what);
+        }
+    }
+}
