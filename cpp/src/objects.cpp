@@ -95,6 +95,15 @@ bool ColorTest::operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const
                        [&](const HueRange& range) { return in_hue_range(hue, range); });
 }
 
+bool ColorTest::same_test(const Config& config) const {
+    const auto same_range = [](const HueRange& a, const HueRange& b) {
+        return a.lo_deg == b.lo_deg && a.hi_deg == b.hi_deg;
+    };
+    return config.min_value == config_.min_value && config.min_saturation == config_.min_saturation &&
+           std::equal(config.object_hues.begin(), config.object_hues.end(), config_.object_hues.begin(),
+                      config_.object_hues.end(), same_range);
+}
+
 bool ColorTest::value_and_saturation_pass(int max, int min) const {
     const double value = max / 255.0;
     const double chroma = value - min / 255.0;
@@ -283,9 +292,12 @@ ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Con
     return out;
 }
 
-ObjectMask::ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support)
+ObjectMask::ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support,
+                       const ColorTest* color)
     : depth_(depth), rgb_(rgb), config_(config), support_(support) {
-    if (resolved_object_test(config, rgb) == ObjectTest::color) color_.emplace(config);
+    if (resolved_object_test(config, rgb) != ObjectTest::color) return;
+    if (color == nullptr) color = &own_color_.emplace(config);
+    color_ = color;
 }
 
 bool ObjectMask::operator()(int r, int c) const {
@@ -362,7 +374,10 @@ void ObjectRegions::reset(const DepthView& depth, const RgbView& rgb, const Conf
     off_mask_.clear();
     runs_.clear();
     regions_.assign(1, Region{});
-    mask_.emplace(depth, rgb, config, support);
+    // Building a ColorTest costs its tables (about 1% of a frame): kept while the config is the same.
+    const bool color = resolved_object_test(config, rgb) == ObjectTest::color;
+    if (color && !(color_ && color_->same_test(config))) color_.emplace(config);
+    mask_.emplace(depth, rgb, config, support, color ? &*color_ : nullptr);
     min_area_ = config.min_object_area_px;
 }
 

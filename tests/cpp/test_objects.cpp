@@ -202,6 +202,9 @@ TEST(ObjectRegions, AskedEverywhereTheyAreLabelObjectsComponents) {
         for (const int area : {1, 30, 400}) {
             Config config = color_config();
             config.min_object_area_px = area;
+            // A new colour test on some frames: the kept one must not outlive its config.
+            if (area == 30) config.object_hues = {{330.0, 20.0}};
+            if (area == 400) config.min_saturation = 0.8;
             expect_regions_match_labels(regions, flat_depth(z, rows, cols), view_of(rgb, rows, cols), config, seed,
                                         "seed " + std::to_string(seed) + " area " + std::to_string(area));
         }

@@ -40,11 +40,13 @@ bool is_object_color(std::uint8_t r, std::uint8_t g, std::uint8_t b, const Confi
 // double hue (which is within 1e-12 of the exact rational); where that is closer than 0.01
 // degrees to a bound of a hue range, e.g. a hue of exactly 15 degrees, the pixel is decided
 // by the reference itself. Hues in quarter-degree bins with no bound near them are answered
-// from a table. The config must outlive the test.
+// from a table. The test keeps its own copy of the config.
 class ColorTest {
 public:
     explicit ColorTest(const Config& config);
     bool operator()(std::uint8_t r, std::uint8_t g, std::uint8_t b) const;
+    //! Whether `config` asks for this same test (hues, saturation, value): then it can be reused.
+    bool same_test(const Config& config) const;
 
     // No pixel whose brightest and darkest channels differ by less than this passes (a necessary
     // condition: a passing pixel has min <= darkest_[max], so max - min >= max - darkest_[max]).
@@ -57,7 +59,7 @@ private:
     static constexpr int kBinsPerDegree = 4;
     enum : std::uint8_t { kOutside, kInside, kNearBound };
 
-    const Config& config_;
+    Config config_;
     std::array<int, 256> darkest_{};
     std::array<std::uint8_t, 360 * kBinsPerDegree + 1> hue_bins_{};  // the last: hue 360 exactly
     int min_chroma_ = 256;
@@ -70,8 +72,13 @@ private:
 // ObjectRegions both ask it. The images, config and plane must outlive it.
 class ObjectMask {
 public:
-    //! `support`: fit_support_plane(depth, foreground_min_height_m / 2), read by the foreground test only.
-    ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support);
+    // `support`: fit_support_plane(depth, foreground_min_height_m / 2), read by the foreground
+    // test only. `color`: a ColorTest for this config kept by the caller (it must outlive the
+    // mask), or none: the mask builds its own when it needs one.
+    ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support,
+               const ColorTest* color = nullptr);
+    ObjectMask(const ObjectMask&) = delete;  // color_ may point into the mask itself
+    ObjectMask& operator=(const ObjectMask&) = delete;
     bool operator()(int r, int c) const;
     //! The whole mask, 1 on object pixels and 0 elsewhere (a row at a time where the layout allows).
     void fill(cv::Mat1b& mask) const;
@@ -81,7 +88,8 @@ private:
     const RgbView& rgb_;
     const Config& config_;
     const SupportPlane& support_;
-    std::optional<ColorTest> color_;  // the colour test, or none: the foreground test
+    std::optional<ColorTest> own_color_;
+    const ColorTest* color_ = nullptr;  // the colour test, or none: the foreground test
     // A face of one colour repeats it pixel after pixel (a flood walks along it): the last
     // colour's answer is kept. Not a 24-bit colour: nothing asked yet.
     mutable std::uint32_t last_rgb_ = 0xFFFFFFFFu;
@@ -126,6 +134,7 @@ private:
         int first_pixel = 0;
     };
     std::optional<ObjectMask> mask_;
+    std::optional<ColorTest> color_;  // kept across frames while the config asks for the same test
     int min_area_ = 0;
     cv::Mat1i state_;              // 0 not yet asked, -1 off the mask, else the region
     std::vector<int> off_mask_;    // pixels whose state is -1, and
