@@ -300,16 +300,7 @@ ObjectMask::ObjectMask(const DepthView& depth, const RgbView& rgb, const Config&
     color_ = color;
 }
 
-bool ObjectMask::operator()(int r, int c) const {
-    if (color_) {
-        const std::uint8_t red = rgb_.at(r, c, 0), green = rgb_.at(r, c, 1), blue = rgb_.at(r, c, 2);
-        const auto key = static_cast<std::uint32_t>(red | green << 8 | blue << 16);
-        if (key != last_rgb_) {
-            last_rgb_ = key;
-            last_answer_ = (*color_)(red, green, blue);
-        }
-        return last_answer_;
-    }
+bool ObjectMask::in_front(int r, int c) const {
     if (!support_.found) return false;
     const double z = depth_.at(r, c);
     const double z_plane = support_.depth_at(c, r);

@@ -79,11 +79,23 @@ public:
                const ColorTest* color = nullptr);
     ObjectMask(const ObjectMask&) = delete;  // color_ may point into the mask itself
     ObjectMask& operator=(const ObjectMask&) = delete;
-    bool operator()(int r, int c) const;
+    bool operator()(int r, int c) const {
+        // Inline: a flood asks once per pixel, and the colour's answer is nearly always the last one.
+        if (color_ == nullptr) return in_front(r, c);
+        const std::uint8_t red = rgb_.at(r, c, 0), green = rgb_.at(r, c, 1), blue = rgb_.at(r, c, 2);
+        const auto key = static_cast<std::uint32_t>(red | green << 8 | blue << 16);
+        if (key != last_rgb_) {
+            last_rgb_ = key;
+            last_answer_ = (*color_)(red, green, blue);
+        }
+        return last_answer_;
+    }
     //! The whole mask, 1 on object pixels and 0 elsewhere (a row at a time where the layout allows).
     void fill(cv::Mat1b& mask) const;
 
 private:
+    bool in_front(int r, int c) const;  // the foreground test
+
     const DepthView& depth_;
     const RgbView& rgb_;
     const Config& config_;
