@@ -30,7 +30,7 @@ CLUTTERED = {"seed": 0, "n_blocks": 12, "area_half_extents_m": (0.25, 0.35), "mi
 QUICK_SIZE = (160, 120)  # width, height of --quick's frames
 
 
-def time_call(fn, repeats, warmup=1):
+def time_call(fn, repeats, warmup=5):
     """Median and worst wall time of `repeats` calls after `warmup` untimed ones, in ms."""
     for _ in range(warmup):
         fn()
@@ -246,7 +246,7 @@ def compare_with_cpp(s, binary, repeats, rounds, tmp):
         )
 
 
-def run(repeats=21, quick=False, bench_binary=None, with_cpp=True, rounds=3):
+def run(repeats=21, quick=False, bench_binary=None, with_cpp=True, rounds=5):
     """Checks and times every scene; returns the report as a dict."""
     if quick:
         repeats, rounds = min(repeats, 3), 1
@@ -276,7 +276,7 @@ def main(argv=None):
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_SIZE[0]}x{QUICK_SIZE[1]} frames, 3 repeats")
     parser.add_argument("--bench-binary", metavar="PATH", help="graspfind_bench (default: $GRASPFIND_BENCH, or build)")
-    parser.add_argument("--rounds", type=int, default=3, help="alternations of Python and C++ find_grasp timing")
+    parser.add_argument("--rounds", type=int, default=5, help="alternations of Python and C++ find_grasp timing")
     parser.add_argument("--no-cpp", action="store_true", help="skip the C++ reference")
     args = parser.parse_args(argv)
     if args.repeats < 1:
