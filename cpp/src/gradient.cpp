@@ -227,36 +227,48 @@ void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, i
 }
 
 #ifdef GRASPFIND_AVX2
-// Eight floats (or four doubles) at a time; a lane that is not below the bound (NaN included)
-// gets the exact test.
-__attribute__((target("avx2"))) int edges_in_row_avx2(const float* above, const float* row, const float* below, int c0,
-                                                      int c1, float bound, float threshold, int index0,
-                                                      std::vector<int>& out) {
-    const __m256 k = _mm256_set1_ps(bound);
-    int c = c0;
-    for (; c + 8 <= c1; c += 8) {
-        const __m256 a = _mm256_sub_ps(_mm256_loadu_ps(row + c + 1), _mm256_loadu_ps(row + c - 1));
-        const __m256 b = _mm256_sub_ps(_mm256_loadu_ps(above + c), _mm256_loadu_ps(below + c));
-        const __m256 q = _mm256_add_ps(_mm256_mul_ps(a, a), _mm256_mul_ps(b, b));
-        unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(q, k, _CMP_NLT_UQ)));
-        for (; lanes != 0; lanes &= lanes - 1) {
-            const int x = c + __builtin_ctz(lanes);
-            if (is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
-        }
+// The AVX2 operations edges_in_row_avx2 needs, for eight floats or four doubles.
+template <typename T>
+struct Lanes;
+template <>
+struct Lanes<float> {
+    using V = __m256;
+    static constexpr int kWidth = 8;
+    __attribute__((target("avx2"))) static V set(float x) { return _mm256_set1_ps(x); }
+    __attribute__((target("avx2"))) static V load(const float* p) { return _mm256_loadu_ps(p); }
+    __attribute__((target("avx2"))) static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
+    __attribute__((target("avx2"))) static V add(V a, V b) { return _mm256_add_ps(a, b); }
+    __attribute__((target("avx2"))) static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
+    __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
+        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_NLT_UQ)));
     }
-    return c;
-}
-__attribute__((target("avx2"))) int edges_in_row_avx2(const double* above, const double* row, const double* below,
-                                                      int c0, int c1, double bound, float threshold, int index0,
-                                                      std::vector<int>& out) {
-    const __m256d k = _mm256_set1_pd(bound);
+};
+template <>
+struct Lanes<double> {
+    using V = __m256d;
+    static constexpr int kWidth = 4;
+    __attribute__((target("avx2"))) static V set(double x) { return _mm256_set1_pd(x); }
+    __attribute__((target("avx2"))) static V load(const double* p) { return _mm256_loadu_pd(p); }
+    __attribute__((target("avx2"))) static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
+    __attribute__((target("avx2"))) static V add(V a, V b) { return _mm256_add_pd(a, b); }
+    __attribute__((target("avx2"))) static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
+    __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
+        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_NLT_UQ)));
+    }
+};
+
+// A register of pixels at a time, edges_in_row_scalar's arithmetic in T; a lane that is not
+// below the bound (NaN included) gets the exact test. Returns the first column not done.
+template <typename T>
+__attribute__((target("avx2"))) int edges_in_row_avx2(const T* above, const T* row, const T* below, int c0, int c1,
+                                                      T bound, float threshold, int index0, std::vector<int>& out) {
+    using L = Lanes<T>;
+    const typename L::V k = L::set(bound);
     int c = c0;
-    for (; c + 4 <= c1; c += 4) {
-        const __m256d a = _mm256_sub_pd(_mm256_loadu_pd(row + c + 1), _mm256_loadu_pd(row + c - 1));
-        const __m256d b = _mm256_sub_pd(_mm256_loadu_pd(above + c), _mm256_loadu_pd(below + c));
-        const __m256d q = _mm256_add_pd(_mm256_mul_pd(a, a), _mm256_mul_pd(b, b));
-        unsigned lanes = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(q, k, _CMP_NLT_UQ)));
-        for (; lanes != 0; lanes &= lanes - 1) {
+    for (; c + L::kWidth <= c1; c += L::kWidth) {
+        const typename L::V a = L::sub(L::load(row + c + 1), L::load(row + c - 1));
+        const typename L::V b = L::sub(L::load(above + c), L::load(below + c));
+        for (unsigned lanes = L::not_below(L::add(L::mul(a, a), L::mul(b, b)), k); lanes != 0; lanes &= lanes - 1) {
             const int x = c + __builtin_ctz(lanes);
             if (is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
         }

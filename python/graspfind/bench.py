@@ -179,6 +179,11 @@ def machine():
     }
 
 
+# find_grasp computes the gradient only near edges; the public depth_gradient, timed for
+# those who call it, writes every plane of the image.
+STAGE_LABELS = {"depth_gradient": "depth_gradient (all planes)"}
+
+
 def print_report(report, out=None):
     out = out or sys.stdout
     m = report["machine"]
@@ -200,7 +205,8 @@ def print_report(report, out=None):
         print(f"  {'from Python (ms)':<34} {'median':>10} {'worst':>10} {'of whole':>9}", file=out)
         for stage, t in s["stages"].items():
             share = 100.0 * t["median_ms"] / whole
-            print(f"  {stage:<34} {t['median_ms']:10.3f} {t['worst_ms']:10.3f} {share:8.1f}%", file=out)
+            label = STAGE_LABELS.get(stage, stage)
+            print(f"  {label:<34} {t['median_ms']:10.3f} {t['worst_ms']:10.3f} {share:8.1f}%", file=out)
         cpp = s.get("cpp")
         if cpp:
             print(f"  C++ reference: {cpp['machine']['build_type']} build, {cpp['machine']['threads']}", file=out)

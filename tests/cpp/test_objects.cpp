@@ -51,6 +51,19 @@ Config color_config() {
     return config;
 }
 
+// The scene's RGB as planes (channels a plane apart), as a numpy transpose would give, and a
+// view of it.
+std::vector<std::uint8_t> planar_rgb(const test::Scene& s) {
+    std::vector<std::uint8_t> planar(s.rgb.size());
+    const std::size_t plane = static_cast<std::size_t>(s.rows * s.cols);
+    for (std::size_t i = 0; i < plane; ++i)
+        for (std::size_t k = 0; k < 3; ++k) planar[k * plane + i] = s.rgb[3 * i + k];
+    return planar;
+}
+RgbView planar_view(const std::vector<std::uint8_t>& planar, const test::Scene& s) {
+    return RgbView{planar.data(), s.rows, s.cols, s.cols, 1, static_cast<std::ptrdiff_t>(s.rows * s.cols)};
+}
+
 }  // namespace
 
 TEST(LabelObjects, ColorMaskMatchesTheReferenceOnEveryRgbColour) {
@@ -122,11 +135,8 @@ TEST(LabelObjects, ColorLabelsMatchTheReferenceOnAStridedRgbView) {
     test::Scene s;
     s.boxes = {{40, 40, 30, 30, 0.2}, {110, 70, 25, 40, 0.0, 0.05, 200, 30, 30}, {80, 100, 4, 4}};
     s.render();
-    std::vector<std::uint8_t> planar(s.rgb.size());
-    const std::size_t plane = static_cast<std::size_t>(s.rows * s.cols);
-    for (std::size_t i = 0; i < plane; ++i)
-        for (std::size_t k = 0; k < 3; ++k) planar[k * plane + i] = s.rgb[3 * i + k];
-    const RgbView view{planar.data(), s.rows, s.cols, s.cols, 1, static_cast<std::ptrdiff_t>(plane)};
+    const std::vector<std::uint8_t> planar = planar_rgb(s);
+    const RgbView view = planar_view(planar, s);
     const Config config = color_config();
     const auto objects = label_objects(s.depth_view(), view, config);
     EXPECT_TRUE(same(objects.labels, reference_color_labels(s.rgb_view(), config)));
@@ -216,11 +226,8 @@ TEST(ObjectRegions, MatchLabelObjectsOnAStridedRgbViewAndInDepthOnlyScenes) {
     s.tilt_du = 2e-4;
     s.boxes = {{40, 40, 30, 30, 0.2}, {110, 70, 25, 40, 0.0, 0.05, 200, 30, 30}, {80, 100, 4, 4}, {0, 60, 20, 20}};
     s.render();
-    std::vector<std::uint8_t> planar(s.rgb.size());
-    const std::size_t plane = static_cast<std::size_t>(s.rows * s.cols);
-    for (std::size_t i = 0; i < plane; ++i)
-        for (std::size_t k = 0; k < 3; ++k) planar[k * plane + i] = s.rgb[3 * i + k];
-    const RgbView view{planar.data(), s.rows, s.cols, s.cols, 1, static_cast<std::ptrdiff_t>(plane)};
+    const std::vector<std::uint8_t> planar = planar_rgb(s);
+    const RgbView view = planar_view(planar, s);
     ObjectRegions regions;
     expect_regions_match_labels(regions, s.depth_view(), view, color_config(), 3, "planar rgb");
     expect_regions_match_labels(regions, s.depth_view(), RgbView{}, Config{}, 4, "depth only");
