@@ -206,7 +206,8 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
             const double w = static_cast<double>(inliers) / static_cast<double>(samples.size());
             const double miss = 1.0 - w * w * w;
             if (miss <= 0.0) break;
-            needed = std::clamp(static_cast<int>(std::ceil(std::log(0.001) / std::log(miss))), 10, 200);
+            // Clamped before the cast: with a tiny inlier ratio the count overflows an int.
+            needed = static_cast<int>(std::clamp(std::ceil(std::log(0.001) / std::log(miss)), 10.0, 200.0));
         }
     }
     if (best_inliers < std::max<std::size_t>(3, samples.size() / 4)) return plane;
