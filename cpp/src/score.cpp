@@ -106,19 +106,22 @@ std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, co
     std::vector<SimilarityFields> packed;
     packed.reserve(order.size());
     for (const std::size_t i : order) packed.push_back(fields_of(candidates[i]));
-    std::vector<Score> scores(candidates.size());
-    hash.for_each_cell([&](SpatialHash::Run members, const SpatialHash::Run* neighbours, int count) {
-        for (std::uint32_t k = members.begin; k < members.end; ++k) {
-            const std::size_t i = order[k];
-            Accumulator acc(candidates[i]);
-            for (int n = 0; n < count; ++n) {
-                for (std::uint32_t m = neighbours[n].begin; m < neighbours[n].end; ++m) {
-                    if (m != k && similar_fields(packed[k], packed[m], similarity)) acc.add(packed[m].x, packed[m].y);
-                }
+    // Similarity is symmetric, so each pair is tested once and counted for both.
+    std::vector<Accumulator> accumulators;
+    accumulators.reserve(order.size());
+    for (const std::size_t i : order) accumulators.emplace_back(candidates[i]);
+    hash.for_each_cell_pair([&](SpatialHash::Run a, SpatialHash::Run b) {
+        const bool same_cell = a == b;
+        for (std::uint32_t k = a.begin; k < a.end; ++k) {
+            for (std::uint32_t m = same_cell ? k + 1 : b.begin; m < b.end; ++m) {
+                if (!similar_fields(packed[k], packed[m], similarity)) continue;
+                accumulators[k].add(packed[m].x, packed[m].y);
+                accumulators[m].add(packed[k].x, packed[k].y);
             }
-            scores[i] = acc.score(similarity);
         }
     });
+    std::vector<Score> scores(candidates.size());
+    for (std::size_t k = 0; k < order.size(); ++k) scores[order[k]] = accumulators[k].score(similarity);
     return scores;
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -53,6 +54,39 @@ TEST(SpatialHash, AllPointsInOneCell) {
     const SpatialHash h(p, 10.0);
     EXPECT_EQ(h.occupied_cells(), 1u);
     EXPECT_EQ(near_hash(h, p, 0, 10.0).size(), 100u);
+}
+
+TEST(SpatialHash, CellPairsHoldEveryPairWithinTheRadiusExactlyOnce) {
+    // Spread out, on cell borders and all in one place: the pairs (i < j) within the radius by
+    // brute force, each met once in for_each_cell_pair (same-cell runs taken with k < m).
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> pos(-30.0, 30.0);
+    std::vector<std::vector<Eigen::Vector2d>> sets(3);
+    for (int i = 0; i < 400; ++i) sets[0].push_back({pos(rng), pos(rng)});
+    for (int i = -10; i <= 10; ++i)
+        for (int j = -3; j <= 3; ++j) sets[1].push_back({i * 0.1, j * 0.1});
+    sets[2].assign(50, Eigen::Vector2d(1.0, 2.0));
+    for (const double radius : {4.5, 0.1}) {
+        for (const auto& p : sets) {
+            const SpatialHash h(p, radius);
+            std::multiset<std::pair<std::size_t, std::size_t>> met;
+            h.for_each_cell_pair([&](SpatialHash::Run a, SpatialHash::Run b) {
+                for (std::uint32_t k = a.begin; k < a.end; ++k) {
+                    for (std::uint32_t m = a == b ? k + 1 : b.begin; m < b.end; ++m) {
+                        const std::size_t i = h.order()[k], j = h.order()[m];
+                        if ((p[i] - p[j]).squaredNorm() <= radius * radius)
+                            met.insert({std::min(i, j), std::max(i, j)});
+                    }
+                }
+            });
+            std::multiset<std::pair<std::size_t, std::size_t>> expected;
+            for (std::size_t i = 0; i < p.size(); ++i)
+                for (std::size_t j = i + 1; j < p.size(); ++j)
+                    if ((p[i] - p[j]).squaredNorm() <= radius * radius) expected.insert({i, j});
+            EXPECT_FALSE(expected.empty());
+            EXPECT_EQ(met, expected) << "radius " << radius << ", " << p.size() << " points";
+        }
+    }
 }
 
 TEST(SpatialHash, RejectsANonPositiveRadiusAndNonFinitePoints) {

@@ -33,26 +33,26 @@ public:
         }
     }
 
-    // Cell by cell, the same neighbourhoods without a lookup per point: calls
-    // visit(members, neighbours, count) once per occupied cell, `members` the cell's run of
-    // positions in order(), neighbours[0..count) the runs of the occupied cells among the 3x3
-    // around it, itself included.
+    // Each pair of points in the same or adjacent cells once, without a lookup per point: calls
+    // visit(a, b) with `a` an occupied cell's run of positions in order() and `b` the run of a
+    // itself and of each occupied cell among the four of its eight neighbours that come after it
+    // ((+1, 0), (-1, +1), (0, +1), (+1, +1)). Where b is a itself the caller takes each pair
+    // once (positions k < m); for a symmetric relation, half the tests of visiting every point's
+    // neighbourhood.
     struct Run {
         std::uint32_t begin, end;
+        bool operator==(const Run& other) const { return begin == other.begin && end == other.end; }
     };
     template <typename Visit>
-    void for_each_cell(Visit&& visit) const {
-        Run neighbours[9];
+    void for_each_cell_pair(Visit&& visit) const {
+        static constexpr std::int64_t kAfter[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
         for (const auto& [key, members] : runs_) {
+            visit(members, members);
             const Cell home = cells_[order_[members.begin]];
-            int count = 0;
-            for (std::int64_t dy = -1; dy <= 1; ++dy) {
-                for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                    const auto it = runs_.find(this->key({home.x + dx, home.y + dy}));
-                    if (it != runs_.end()) neighbours[count++] = it->second;
-                }
+            for (const auto& [dx, dy] : kAfter) {
+                const auto it = runs_.find(this->key({home.x + dx, home.y + dy}));
+                if (it != runs_.end()) visit(members, it->second);
             }
-            visit(members, static_cast<const Run*>(neighbours), count);
         }
     }
     //! Point indices sorted by cell: a Run's positions index this.
