@@ -158,7 +158,8 @@ void expect_regions_match_labels(ObjectRegions& regions, const DepthView& depth,
     std::vector<int> order(static_cast<std::size_t>(depth.rows * depth.cols));
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
     std::shuffle(order.begin(), order.end(), std::mt19937(seed));
-    std::vector<int> label_of_region(order.size() + 1, -1), first_of_label(static_cast<std::size_t>(objects.count) + 1, -1);
+    std::vector<int> label_of_region(order.size() + 1, -1),
+        first_of_label(static_cast<std::size_t>(objects.count) + 1, -1);
     std::size_t mismatches = 0;
     for (const int i : order) {
         const int r = i / depth.cols, c = i % depth.cols;

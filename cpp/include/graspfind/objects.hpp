@@ -82,7 +82,8 @@ public:
     bool operator()(int r, int c) const {
         // Inline: a flood asks once per pixel, and the colour's answer is nearly always the last one.
         if (color_ == nullptr) return in_front(r, c);
-        const std::uint8_t red = rgb_.at(r, c, 0), green = rgb_.at(r, c, 1), blue = rgb_.at(r, c, 2);
+        const std::uint8_t* pixel = rgb_.data + r * rgb_.row_stride + c * rgb_.col_stride;
+        const std::uint8_t red = pixel[0], green = pixel[rgb_.channel_stride], blue = pixel[2 * rgb_.channel_stride];
         const auto key = static_cast<std::uint32_t>(red | green << 8 | blue << 16);
         if (key != last_rgb_) {
             last_rgb_ = key;
