@@ -46,14 +46,18 @@ void gradient_strided(const DepthView& depth, Gradient& g, int r0, int r1, int c
     }
 }
 
-// One row of a view whose rows are contiguous arrays of T, pixel by pixel.
+// The reference at column c of a view whose rows are contiguous arrays of T.
+template <typename T>
+void reference_at(const T* above, const T* row, const T* below, int c, float& gx, float& gy, float& mag) {
+    reference_pixel(static_cast<double>(row[c - 1]), static_cast<double>(row[c + 1]), static_cast<double>(above[c]),
+                    static_cast<double>(below[c]), static_cast<double>(row[c]), gx, gy, mag);
+}
+
+// One row of such a view, pixel by pixel.
 template <typename T>
 void gradient_row_scalar(const T* above, const T* row, const T* below, int begin, int end, float* gx, float* gy,
                          float* mag) {
-    for (int c = begin; c < end; ++c) {
-        reference_pixel(static_cast<double>(row[c - 1]), static_cast<double>(row[c + 1]), static_cast<double>(above[c]),
-                        static_cast<double>(below[c]), static_cast<double>(row[c]), gx[c], gy[c], mag[c]);
-    }
+    for (int c = begin; c < end; ++c) reference_at(above, row, below, c, gx[c], gy[c], mag[c]);
 }
 
 //! Row r of a view whose rows are contiguous arrays of T.
@@ -198,8 +202,7 @@ void create_planes(const DepthView& depth, Gradient& g) {
 template <typename T>
 bool is_edge(const T* above, const T* row, const T* below, int c, float threshold) {
     float gx, gy, mag;
-    reference_pixel(static_cast<double>(row[c - 1]), static_cast<double>(row[c + 1]), static_cast<double>(above[c]),
-                    static_cast<double>(below[c]), static_cast<double>(row[c]), gx, gy, mag);
+    reference_at(above, row, below, c, gx, gy, mag);
     return mag >= threshold;
 }
 
@@ -315,9 +318,9 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) 
 void GradientTiles::reset(const DepthView& depth) {
     depth_ = depth;
     create_planes(depth, planes_);
-    tile_rows_ = (depth.rows + kTileRows - 1) / kTileRows;
+    const int tile_rows = (depth.rows + kTileRows - 1) / kTileRows;
     tile_cols_ = (depth.cols + kTileCols - 1) / kTileCols;
-    done_.assign(static_cast<std::size_t>(tile_rows_) * static_cast<std::size_t>(tile_cols_), 0);
+    done_.assign(static_cast<std::size_t>(tile_rows) * static_cast<std::size_t>(tile_cols_), 0);
 }
 
 void GradientTiles::compute_tile(int tile_row, int tile_col) {

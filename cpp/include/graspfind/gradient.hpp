@@ -75,7 +75,7 @@ private:
 
     DepthView depth_;
     Gradient planes_;
-    int tile_rows_ = 0, tile_cols_ = 0;
+    int tile_cols_ = 0;  // tiles in a row of done_
     std::vector<std::uint8_t> done_;
 };
 
