@@ -286,6 +286,12 @@ ObjectTest resolved_object_test(const Config& config, const RgbView& rgb) {
     return config.object_test;
 }
 
+SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                               const Config& config) {
+    const bool needed = camera || resolved_object_test(config, rgb) == ObjectTest::foreground;
+    return needed ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
+}
+
 ObjectLabels label_objects(const DepthView& depth, const RgbView& rgb, const Config& config) {
     ObjectLabels out;
     cv::Mat1b mask;
@@ -330,9 +336,7 @@ void ObjectMask::fill(cv::Mat1b& mask) const {
 
 void label_objects(const DepthView& depth, const RgbView& rgb, const Config& config, ObjectLabels& out,
                    cv::Mat1b& mask) {
-    const SupportPlane support = resolved_object_test(config, rgb) == ObjectTest::foreground
-                                     ? fit_support_plane(depth, config.foreground_min_height_m / 2.0)
-                                     : SupportPlane{};
+    const SupportPlane support = support_plane_for(depth, rgb, std::nullopt, config);
     ObjectMask(depth, rgb, config, support).fill(mask);
 
     out.count = 0;

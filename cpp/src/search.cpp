@@ -444,12 +444,6 @@ double grasp_angle(double du, double dv) {
     return angle;
 }
 
-SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
-                               const Config& config) {
-    const bool needed = camera || resolved_object_test(config, rgb) == ObjectTest::foreground;
-    return needed ? fit_support_plane(depth, config.foreground_min_height_m / 2.0) : SupportPlane{};
-}
-
 std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<int>& edges, GradientTiles& gradient,
                                     ObjectRegions& objects, const std::optional<Camera>& camera, const Config& config,
                                     const SupportPlane& support) {

@@ -151,9 +151,7 @@ namespace {
 void expect_regions_match_labels(ObjectRegions& regions, const DepthView& depth, const RgbView& rgb,
                                  const Config& config, std::uint32_t seed, const std::string& what) {
     const ObjectLabels objects = label_objects(depth, rgb, config);
-    const SupportPlane support = resolved_object_test(config, rgb) == ObjectTest::foreground
-                                     ? fit_support_plane(depth, config.foreground_min_height_m / 2.0)
-                                     : SupportPlane{};
+    const SupportPlane support = support_plane_for(depth, rgb, std::nullopt, config);
     regions.reset(depth, rgb, config, support);
     std::vector<int> order(static_cast<std::size_t>(depth.rows * depth.cols));
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);

@@ -72,9 +72,9 @@ private:
 // ObjectRegions both ask it. The images, config and plane must outlive it.
 class ObjectMask {
 public:
-    // `support`: fit_support_plane(depth, foreground_min_height_m / 2), read by the foreground
-    // test only. `color`: a ColorTest for this config kept by the caller (it must outlive the
-    // mask), or none: the mask builds its own when it needs one.
+    // `support`: support_plane_for's plane, read by the foreground test only. `color`: a
+    // ColorTest for this config kept by the caller (it must outlive the mask), or none: the mask
+    // builds its own when it needs one.
     ObjectMask(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support,
                const ColorTest* color = nullptr);
     ObjectMask(const ObjectMask&) = delete;  // color_ may point into the mask itself
@@ -158,5 +158,11 @@ private:
 
 //! The object test actually used: `automatic` resolved by whether an RGB image is given.
 ObjectTest resolved_object_test(const Config& config, const RgbView& rgb);
+
+// The supporting plane, fit_support_plane within half of foreground_min_height_m, fitted once
+// for both its readers: the search's slope test (with a camera) and the foreground object test
+// (when resolved_object_test gives foreground). Not found (and not fitted) when neither needs it.
+SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
+                               const Config& config);
 
 }  // namespace graspfind

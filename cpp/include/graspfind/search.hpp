@@ -43,11 +43,6 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<in
                                     ObjectRegions& objects, const std::optional<Camera>& camera, const Config& config,
                                     const SupportPlane& support);
 
-// The supporting plane, fitted once for both its readers: the search's slope test (with a
-// camera) and the foreground object test (when resolved_object_test gives foreground).
-SupportPlane support_plane_for(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
-                               const Config& config);
-
 // The whole stage from the images: gradient, object labels, search.
 // The planes live in the calling thread's workspace (pipeline.hpp), or in the one given.
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
