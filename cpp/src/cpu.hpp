@@ -1,5 +1,5 @@
 // Run-time dispatch to AVX2, in one place: the kernels that have an AVX2 path compile it with
-// __attribute__((target("avx2"))) under GRASPFIND_AVX2 and take it where have_avx2() says so;
+// __attribute__((target("avx2"))) under GRASPFIND_AVX2 and take it where avx2_enabled() says so;
 // everywhere else they take their scalar path, which gives the same bits.
 #pragma once
 
@@ -9,11 +9,3 @@
 #define GRASPFIND_AVX2 1
 #include <immintrin.h>
 #endif
-
-namespace graspfind {
-
-inline bool have_avx2() {
-    return avx2_enabled();
-}
-
-}  // namespace graspfind

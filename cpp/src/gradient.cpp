@@ -145,7 +145,7 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
 template <typename T>
 void gradient_contiguous(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
 #ifdef GRASPFIND_AVX2
-    if (have_avx2()) return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
+    if (avx2_enabled()) return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
 #endif
     gradient_rows_scalar<T>(depth, g, r0, r1, c0, c1);
 }
@@ -288,7 +288,7 @@ void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>&
         const int index0 = r * depth.cols;
         int c = 1;
 #ifdef GRASPFIND_AVX2
-        if (have_avx2()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bound, threshold, index0, out);
+        if (avx2_enabled()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bound, threshold, index0, out);
 #endif
         edges_in_row_scalar(above, row, below, c, depth.cols - 1, bound, threshold, index0, out);
     }

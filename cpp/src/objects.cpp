@@ -147,7 +147,7 @@ __attribute__((target("avx2"))) void chroma_at_least_avx2(const std::uint8_t* p,
 // only inside the eight-pixel words where some pixel passed it.
 void color_row(const std::uint8_t* p, int cols, const ColorTest& is_object, std::uint8_t* m) {
 #ifdef GRASPFIND_AVX2
-    if (have_avx2()) {
+    if (avx2_enabled()) {
         chroma_at_least_avx2(p, cols, is_object.min_chroma(), m);
     } else {
         chroma_at_least<>(p, cols, is_object.min_chroma(), m);

@@ -158,7 +158,7 @@ private:
         const int x0 = std::max(0, c - 2), x1 = std::min(cols_ - 1, c + 2);
         gradient_.require(y0, y1, x0, x1);
 #ifdef GRASPFIND_AVX2
-        if (y1 - y0 == 4 && x1 - x0 == 4 && have_avx2()) {
+        if (y1 - y0 == 4 && x1 - x0 == 4 && avx2_enabled()) {
             add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
         } else {
             add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
