@@ -43,8 +43,9 @@ std::vector<Candidate> search_pairs(const DepthView& depth, const std::vector<in
                                     ObjectRegions& objects, const std::optional<Camera>& camera, const Config& config,
                                     const SupportPlane& support);
 
-// The whole stage from the images: gradient, object labels, search.
-// The planes live in the calling thread's workspace (pipeline.hpp), or in the one given.
+// The whole stage from the images: edges, supporting plane, search (with its gradient tiles and
+// object regions). The buffers live in the calling thread's workspace (pipeline.hpp), or in
+// the one given.
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config);
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
