@@ -362,6 +362,17 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
             {"find_grasp_over_copy", whole.median_ms / copy_t.median_ms}};
 }
 
+// find_grasp alone, `calls` times with one workspace as a camera loop would: what a sampling
+// profiler or callgrind should see, without the other stages' figures around it.
+void profile(const Frame& f, int calls, int n_best) {
+    const gf::Config config;
+    const std::optional<gf::Camera> camera = f.camera;
+    std::size_t found = 0;
+    for (int i = 0; i < calls; ++i)
+        found += gf::find_grasp(f.depth_view(), f.rgb_view(), camera, config, n_best).size();
+    if (found == 0) std::fprintf(stderr, "graspfind_bench: no grasps on this frame\n");
+}
+
 // ---------------------------------------------------------------- 2. scoring growth
 
 // Candidates as a frame's search leaves them: groups of `per_group` on square top faces of
@@ -633,7 +644,7 @@ int main(int argc, char** argv) {
     CLI::App app{"graspfind_bench: per-stage times, scoring growth and peak memory of find_grasp"};
     std::string depth_path, rgb_path, json_path, memory_child_size;
     std::optional<double> fx, fy, cx, cy;
-    int runs = 21, warmup = 3, n_best = 6, opencv_threads = 0;
+    int runs = 21, warmup = 3, n_best = 6, opencv_threads = 0, profile_calls = 0;
     std::size_t max_candidates = 1000000;
     double brute_force_budget_s = 60.0;
     bool frame_only = false, quick = false;
@@ -652,6 +663,9 @@ int main(int argc, char** argv) {
                    "cv::setNumThreads: 0 single thread (default), -1 OpenCV's default, as the Python module runs");
     app.add_flag("--frame-only", frame_only, "only the frame figures (no scoring growth, no memory)");
     app.add_flag("--quick", quick, "5 runs, scoring up to 10^4, no memory: a smoke run");
+    app.add_option("--profile", profile_calls,
+                   "only call find_grasp this many times on the frame, print nothing: a loop for perf or callgrind")
+        ->check(CLI::PositiveNumber);
     app.add_option("--json", json_path, "also write the figures as JSON to this file");
     app.add_option("--memory-child", memory_child_size, "internal: measure one find_grasp at COLSxROWS")->group("");
     CLI11_PARSE(app, argc, argv);
@@ -672,6 +686,10 @@ int main(int argc, char** argv) {
         if (fy) frame.camera.fy = *fy;
         if (cx) frame.camera.cx = *cx;
         if (cy) frame.camera.cy = *cy;
+        if (profile_calls > 0) {
+            profile(frame, profile_calls, n_best);
+            return 0;
+        }
 
         json report = {{"machine", machine()}};
         report["machine"]["threads"] = opencv_threads == 0 ? "single (cv::setNumThreads(0))"
