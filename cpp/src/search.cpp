@@ -231,6 +231,21 @@ private:
         return true;
     }
 
+    // Whether any valid depth within two pixels of (r, c) is farther than z1 by the tolerance:
+    // on_near_side looks no further (at most two pixels out, rounded, along each axis), so where
+    // none is, it must fail, and a far-side edge pixel is dropped before its normal is computed.
+    // fl(z - z1) grows with z, so the farthest depth decides for all.
+    bool farther_within_two(int r, int c, double z1) const {
+        double farthest = 0.0;
+        for (int y = std::max(0, r - 2); y <= std::min(rows_ - 1, r + 2); ++y) {
+            for (int x = std::max(0, c - 2); x <= std::min(cols_ - 1, c + 2); ++x) {
+                const double z = depth_.at(y, x);
+                if (valid_depth(z)) farthest = std::max(farthest, z);
+            }
+        }
+        return farthest > 0.0 && farthest - z1 > config_.flatness_tolerance_m;
+    }
+
     // Start only on the near side of the step: within two pixels outward the depth must be
     // farther, else p1 lies on the background side of the edge. (Two: a pixel step along a
     // slanted normal can land on the band's other near-side pixel.)
@@ -312,11 +327,12 @@ private:
 
     // The pair that starts at edge pixel (r, c), if any.
     std::optional<Candidate> from_edge(int r, int c) const {
+        const double z1 = depth_.at(r, c);
+        // The checks before the walk only reject, so the cheapest run first.
+        if (!farther_within_two(r, c, z1)) return std::nullopt;
         double n1u, n1v;
         gradient_.require(r, r, c, c);
         if (!normal_at(r, c, gradient_.planes().gx(r, c), gradient_.planes().gy(r, c), n1u, n1v)) return std::nullopt;
-        const double z1 = depth_.at(r, c);
-        // The checks before the walk only reject, so the cheapest run first.
         if (!on_near_side(r, c, n1u, n1v, z1)) return std::nullopt;
         const Limits limits = limits_at(z1, camera_, config_, diagonal_px_);
         const auto step = [this](int y, int x, double nu, double nv, double& mu, double& mv) {
