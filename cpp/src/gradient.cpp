@@ -60,17 +60,11 @@ void gradient_row_scalar(const T* above, const T* row, const T* below, int begin
     for (int c = begin; c < end; ++c) reference_at(above, row, below, c, gx[c], gy[c], mag[c]);
 }
 
-//! Row r of a view whose rows are contiguous arrays of T.
-template <typename T>
-const T* row_of(const DepthView& depth, int r) {
-    return reinterpret_cast<const T*>(static_cast<const unsigned char*>(depth.data) + r * depth.row_stride);
-}
-
 template <typename T>
 void gradient_rows_scalar(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
     for (int r = r0; r < r1; ++r) {
-        gradient_row_scalar(row_of<T>(depth, r - 1), row_of<T>(depth, r), row_of<T>(depth, r + 1), c0, c1,
-                            g.gx.ptr<float>(r), g.gy.ptr<float>(r), g.magnitude.ptr<float>(r));
+        gradient_row_scalar(depth.row<T>(r - 1), depth.row<T>(r), depth.row<T>(r + 1), c0, c1, g.gx.ptr<float>(r),
+                            g.gy.ptr<float>(r), g.magnitude.ptr<float>(r));
     }
 }
 
@@ -107,9 +101,9 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
     const __m256i midpoint = _mm256_set1_epi64x(0x10000000 - 1024), window = _mm256_set1_epi64x(2048);
     const __m256i minus_one = _mm256_set1_epi64x(-1);
     for (int r = r0; r < r1; ++r) {
-        const T* above = row_of<T>(depth, r - 1);
-        const T* row = row_of<T>(depth, r);
-        const T* below = row_of<T>(depth, r + 1);
+        const T* above = depth.row<T>(r - 1);
+        const T* row = depth.row<T>(r);
+        const T* below = depth.row<T>(r + 1);
         float* gx = g.gx.ptr<float>(r);
         float* gy = g.gy.ptr<float>(r);
         float* mag = g.magnitude.ptr<float>(r);
@@ -150,13 +144,6 @@ void gradient_contiguous(const DepthView& depth, Gradient& g, int r0, int r1, in
     gradient_rows_scalar<T>(depth, g, r0, r1, c0, c1);
 }
 
-// Rows are arrays of the element type, suitably aligned, so they can be read through pointers.
-bool rows_are_contiguous(const DepthView& depth) {
-    const std::ptrdiff_t size = depth.type == DepthType::float32 ? 4 : 8;
-    const auto address = reinterpret_cast<std::uintptr_t>(depth.data);
-    return depth.col_stride == size && depth.row_stride % size == 0 && address % static_cast<std::uintptr_t>(size) == 0;
-}
-
 void zero(Gradient& g, int r, int c0, int c1) {
     const auto bytes = static_cast<std::size_t>(c1 - c0) * sizeof(float);
     std::memset(g.gx.ptr<float>(r) + c0, 0, bytes);
@@ -181,7 +168,7 @@ void gradient_window(const DepthView& depth, Gradient& g, int r0, int r1, int c0
     const int ca = std::max(c0, 1), cb = std::min(c1, depth.cols - 1);
     if (ra >= rb || ca >= cb) return;
     const bool f32 = depth.type == DepthType::float32;
-    if (rows_are_contiguous(depth)) {
+    if (depth.rows_contiguous()) {
         f32 ? gradient_contiguous<float>(depth, g, ra, rb, ca, cb)
             : gradient_contiguous<double>(depth, g, ra, rb, ca, cb);
     } else {
@@ -284,7 +271,7 @@ template <typename T>
 void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>& out) {
     const T bound = edge_bound<T>(threshold);
     for (int r = 1; r + 1 < depth.rows; ++r) {
-        const T *above = row_of<T>(depth, r - 1), *row = row_of<T>(depth, r), *below = row_of<T>(depth, r + 1);
+        const T *above = depth.row<T>(r - 1), *row = depth.row<T>(r), *below = depth.row<T>(r + 1);
         const int index0 = r * depth.cols;
         int c = 1;
 #ifdef GRASPFIND_AVX2
@@ -299,7 +286,7 @@ void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>&
 void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) {
     out.clear();
     if (depth.rows < 3 || depth.cols < 3) return;  // no interior
-    if (!(threshold > 0.0f) || !rows_are_contiguous(depth)) {
+    if (!(threshold > 0.0f) || !depth.rows_contiguous()) {
         // Every pixel an edge (a threshold that rounds to 0), or strides the reference must read.
         Gradient g;
         depth_gradient(depth, g, false);

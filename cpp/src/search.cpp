@@ -54,6 +54,24 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
 }
 #endif
 
+#ifdef GRASPFIND_AVX2
+// The farthest valid depth (0 where none is) over the 5 x 5 window at (y0, x0) of a view with
+// contiguous float32 rows. valid_depth in float: no float lies in [1e30, float(1e30)).
+__attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth, int y0, int x0) {
+    const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
+    const __m256 zero = _mm256_setzero_ps(), too_far = _mm256_set1_ps(1e30f);
+    __m256 farthest = zero;
+    for (int y = y0; y < y0 + 5; ++y) {
+        const __m256 z = _mm256_maskload_ps(depth.row<float>(y) + x0, five);
+        const __m256 valid = _mm256_and_ps(_mm256_cmp_ps(z, zero, _CMP_GT_OQ), _mm256_cmp_ps(z, too_far, _CMP_LT_OQ));
+        farthest = _mm256_max_ps(farthest, _mm256_and_ps(z, valid));
+    }
+    alignas(32) float lanes[8];
+    _mm256_store_ps(lanes, farthest);
+    return static_cast<double>(*std::max_element(lanes, lanes + 8));
+}
+#endif
+
 // Least-squares line w(s) = a + b s through the inverse depths walked so far.
 class LineFit {
 public:
@@ -127,7 +145,8 @@ public:
           cone_sine_(std::sin(std::atan(config.friction_coef))),
           diagonal_px_(std::hypot(depth.rows, depth.cols)),
           min_cos_to_support_(std::cos(config.max_surface_slope)),
-          cos_antipodal_(std::cos(config.antipodal_tolerance)) {
+          cos_antipodal_(std::cos(config.antipodal_tolerance)),
+          contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
         // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
         // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
         if (camera && support.found) {
@@ -231,11 +250,13 @@ private:
         return true;
     }
 
-    // Whether any valid depth within two pixels of (r, c) is farther than z1 by the tolerance:
-    // on_near_side looks no further (at most two pixels out, rounded, along each axis), so where
-    // none is, it must fail, and a far-side edge pixel is dropped before its normal is computed.
-    // fl(z - z1) grows with z, so the farthest depth decides for all.
-    bool farther_within_two(int r, int c, double z1) const {
+    // The farthest valid depth within two pixels of (r, c), 0 where none is valid.
+    double farthest_within_two(int r, int c) const {
+#ifdef GRASPFIND_AVX2
+        if (r >= 2 && c >= 2 && r + 2 < rows_ && c + 2 < cols_ && contiguous_float_ && avx2_enabled()) {
+            return farthest_5x5_avx2(depth_, r - 2, c - 2);
+        }
+#endif
         double farthest = 0.0;
         for (int y = std::max(0, r - 2); y <= std::min(rows_ - 1, r + 2); ++y) {
             for (int x = std::max(0, c - 2); x <= std::min(cols_ - 1, c + 2); ++x) {
@@ -243,6 +264,15 @@ private:
                 if (valid_depth(z)) farthest = std::max(farthest, z);
             }
         }
+        return farthest;
+    }
+
+    // Whether on_near_side may hold: it looks no further than two pixels out (rounded, along
+    // each axis), so where no depth there is farther than z1 by the tolerance, it must fail, and
+    // a far-side edge pixel is dropped before its normal is computed. fl(z - z1) grows with z,
+    // so the farthest depth decides for all.
+    bool may_be_near_side(int r, int c, double z1) const {
+        const double farthest = farthest_within_two(r, c);
         return farthest > 0.0 && farthest - z1 > config_.flatness_tolerance_m;
     }
 
@@ -329,7 +359,7 @@ private:
     std::optional<Candidate> from_edge(int r, int c) const {
         const double z1 = depth_.at(r, c);
         // The checks before the walk only reject, so the cheapest run first.
-        if (!farther_within_two(r, c, z1)) return std::nullopt;
+        if (!may_be_near_side(r, c, z1)) return std::nullopt;
         double n1u, n1v;
         gradient_.require(r, r, c, c);
         if (!normal_at(r, c, gradient_.planes().gx(r, c), gradient_.planes().gy(r, c), n1u, n1v)) return std::nullopt;
@@ -357,13 +387,21 @@ private:
         const double step_px = 1.0 / dominant;
         const int max_steps = static_cast<int>(limits.max_px / step_px);
 
+        const auto inside = [&](int k) {
+            const int u = round_to_int(c + su * k), v = round_to_int(r + sv * k);
+            return u >= 1 && v >= 1 && u + 1 < cols_ && v + 1 < rows_;
+        };
+        // Each coordinate moves one way as k grows (rounding keeps the order), so where the first
+        // and the last step are clear of the border, every step between is.
+        const bool all_inside = inside(1) && inside(max_steps + 1);
+
         LineFit fit;
         fit.add(0.0, 1.0 / z1);
         int last_u = c, last_v = r;
         for (int k = 1; k <= max_steps + 1; ++k) {
             const int u = round_to_int(c + su * k);
             const int v = round_to_int(r + sv * k);
-            if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return std::nullopt;
+            if (!all_inside && (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_)) return std::nullopt;
             const double z = depth_.at(v, u);
             if (!valid_depth(z)) return std::nullopt;  // the span would cross a hole
             const double s = k * step_px;
@@ -447,6 +485,7 @@ private:
     const double diagonal_px_;
     const double min_cos_to_support_;
     const double cos_antipodal_;
+    const bool contiguous_float_;  // rows readable as float arrays
     std::optional<Eigen::Vector3d> support_normal_;
 };
 

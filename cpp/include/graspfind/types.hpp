@@ -38,6 +38,17 @@ struct DepthView {
                                           : *reinterpret_cast<const double*>(p);
     }
     bool empty() const { return rows == 0 || cols == 0; }
+    //! Whether rows are arrays of the element type, suitably aligned, so they can be read through pointers.
+    bool rows_contiguous() const {
+        const std::ptrdiff_t size = type == DepthType::float32 ? 4 : 8;
+        const auto address = reinterpret_cast<std::uintptr_t>(data);
+        return col_stride == size && row_stride % size == 0 && address % static_cast<std::uintptr_t>(size) == 0;
+    }
+    //! Row r as an array of T: only where rows_contiguous() and T is the element type.
+    template <typename T>
+    const T* row(int r) const {
+        return reinterpret_cast<const T*>(static_cast<const unsigned char*>(data) + r * row_stride);
+    }
 };
 
 // Views over contiguous C-order buffers, for C++ callers and tests.
