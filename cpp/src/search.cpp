@@ -146,6 +146,8 @@ public:
           diagonal_px_(std::hypot(depth.rows, depth.cols)),
           min_cos_to_support_(std::cos(config.max_surface_slope)),
           cos_antipodal_(std::cos(config.antipodal_tolerance)),
+          clearly_beyond_antipodal_(cos_antipodal_ - 1e-9 - 1e-12),
+          clearly_within_antipodal_(cos_antipodal_ + 1e-9 + 1e-12),
           contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
         // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
         // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
@@ -166,25 +168,29 @@ public:
     }
 
 private:
-    // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
-    // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
-    // the normal is the sum of the gradients within 2 pixels that agree with (gx0, gy0), the
-    // pixel's own gradient or, where the walk ends, the direction expected there. False when
-    // no gradient there agrees.
-    bool normal_at(int r, int c, double gx0, double gy0, double& nu, double& nv) const {
-        double sx = 0.0, sy = 0.0;
+    // The sum of the gradients within 2 pixels of (r, c) that agree with (gx0, gy0), in raster order.
+    void agreeing_sum(int r, int c, double gx0, double gy0, double& sx, double& sy) const {
+        sx = sy = 0.0;
         const int y0 = std::max(0, r - 2), y1 = std::min(rows_ - 1, r + 2);
         const int x0 = std::max(0, c - 2), x1 = std::min(cols_ - 1, c + 2);
         gradient_.require(y0, y1, x0, x1);
 #ifdef GRASPFIND_AVX2
         if (y1 - y0 == 4 && x1 - x0 == 4 && avx2_enabled()) {
             add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
-        } else {
-            add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
+            return;
         }
-#else
-        add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
 #endif
+        add_agreeing_scalar(gradient_.planes(), y0, y1, x0, x1, gx0, gy0, sx, sy);
+    }
+
+    // Outward unit normal in pixel coordinates (v down) at (r, c). A single central difference
+    // on a staircase edge points up to 45 degrees off (it sees the step in x or in y only), so
+    // the normal is the sum of the gradients within 2 pixels that agree with (gx0, gy0), the
+    // pixel's own gradient or, where the walk ends, the direction expected there. False when
+    // no gradient there agrees.
+    bool normal_at(int r, int c, double gx0, double gy0, double& nu, double& nv) const {
+        double sx, sy;
+        agreeing_sum(r, c, gx0, gy0, sx, sy);
         const double m = std::hypot(sx, sy);
         if (!(m > 0.0)) return false;
         nu = sx / m;
@@ -192,9 +198,23 @@ private:
         return true;
     }
 
-    //! normal_at, expecting the outward pixel normal (nu, nv): the signature on_straight_edge takes.
-    bool step_normal(int r, int c, double nu, double nv, double& mu, double& mv) const {
-        return normal_at(r, c, nu, -nv, mu, mv);
+    // Whether the step edge's normal at (r, c), expecting the outward normal (nu, nv), is within
+    // antipodal_tolerance of it: normal_at and beyond_antipodal_tolerance, for on_straight_edge.
+    // That test decides by the dot product wherever it is more than 1e-9 off cos(tolerance).
+    // Normalised by sqrt(sx^2 + sy^2) rather than hypot, the dot product is within 1e-14 of
+    // normal_at's (each is a few ulps of two unit products off the true one; sx and sy, sums of
+    // floats, neither overflow nor underflow when squared), so outside a band 1e-12 wider the
+    // cheap one decides the same, and only inside it is the exact one computed.
+    bool agrees_at_step(int r, int c, double nu, double nv) const {
+        double sx, sy;
+        agreeing_sum(r, c, nu, -nv, sx, sy);
+        const double m = std::sqrt(sx * sx + sy * sy);
+        if (!(m > 0.0)) return false;
+        const double dot = sx / m * nu - sy / m * nv;
+        if (dot < clearly_beyond_antipodal_) return false;
+        if (dot > clearly_within_antipodal_) return true;
+        const double exact = std::hypot(sx, sy);
+        return !beyond_antipodal_tolerance(sx / exact * nu + -sy / exact * nv);
     }
 
     // Where the top face turns into a side face (a crease: a tilted camera sees no depth step
@@ -234,18 +254,14 @@ private:
 
     // A contact must lie on a straight stretch of edge at least contact_length long, as a finger
     // pad needs: at half that length along the edge on both sides the normal still agrees.
-    // This rejects box corners, whose smoothed normal points along the diagonal. `normal_of`
-    // gives the normal at a pixel, given the one expected there.
-    template <typename NormalOf>
-    bool on_straight_edge(int r, int c, double nu, double nv, double half_length_px, const NormalOf& normal_of) const {
+    // This rejects box corners, whose smoothed normal points along the diagonal. `agrees(y, x)`
+    // tells whether the normal at a pixel is within antipodal_tolerance of (nu, nv).
+    template <typename Agrees>
+    bool on_straight_edge(int r, int c, double nu, double nv, double half_length_px, const Agrees& agrees) const {
         for (const double side : {-1.0, 1.0}) {
             const int x = round_to_int(c - side * nv * half_length_px);
             const int y = round_to_int(r + side * nu * half_length_px);
-            if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_) return false;
-            double mu, mv;
-            if (!normal_of(y, x, nu, nv, mu, mv) || beyond_antipodal_tolerance(mu * nu + mv * nv)) {
-                return false;
-            }
+            if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_ || !agrees(y, x)) return false;
         }
         return true;
     }
@@ -365,10 +381,8 @@ private:
         if (!normal_at(r, c, gradient_.planes().gx(r, c), gradient_.planes().gy(r, c), n1u, n1v)) return std::nullopt;
         if (!on_near_side(r, c, n1u, n1v, z1)) return std::nullopt;
         const Limits limits = limits_at(z1, camera_, config_, diagonal_px_);
-        const auto step = [this](int y, int x, double nu, double nv, double& mu, double& mv) {
-            return step_normal(y, x, nu, nv, mu, mv);
-        };
-        if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, step)) return std::nullopt;
+        const auto agrees = [&](int y, int x) { return agrees_at_step(y, x, n1u, n1v); };
+        if (!on_straight_edge(r, c, n1u, n1v, limits.contact_px / 2, agrees)) return std::nullopt;
         // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
         // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
         const Eigen::Vector2d p1(c, r), inward(-n1u, -n1v), tangent1(-n1v, n1u);
@@ -437,9 +451,6 @@ private:
         const int cu = round_to_int(c + su * (k + 1));
         const int cv = round_to_int(r + sv * (k + 1));
         if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return std::nullopt;
-        const auto partner_normal = [&](int y, int x, double nu, double nv, double& mu, double& mv) {
-            return crease ? crease_normal(*plane, y, x, mu, mv) : normal_at(y, x, nu, -nv, mu, mv);
-        };
         double n2u, n2v;
         if (!(crease ? crease_normal(*plane, cv, cu, n2u, n2v) : normal_at(v, u, -n1u, n1v, n2u, n2v)) ||
             n2u * n1u + n2v * n1v >= 0.0) {
@@ -459,7 +470,12 @@ private:
         if (std::abs(closing->dot(*edge1)) > cone_sine_ || std::abs(closing->dot(*edge2)) > cone_sine_) {
             return std::nullopt;
         }
-        if (!on_straight_edge(crease ? cv : v, crease ? cu : u, n2u, n2v, limits.contact_px / 2, partner_normal)) {
+        const auto agrees = [&](int y, int x) {
+            if (!crease) return agrees_at_step(y, x, n2u, n2v);
+            double mu, mv;
+            return crease_normal(*plane, y, x, mu, mv) && !beyond_antipodal_tolerance(mu * n2u + mv * n2v);
+        };
+        if (!on_straight_edge(crease ? cv : v, crease ? cu : u, n2u, n2v, limits.contact_px / 2, agrees)) {
             return std::nullopt;
         }
 
@@ -485,7 +501,8 @@ private:
     const double diagonal_px_;
     const double min_cos_to_support_;
     const double cos_antipodal_;
-    const bool contiguous_float_;  // rows readable as float arrays
+    const double clearly_beyond_antipodal_, clearly_within_antipodal_;  // agrees_at_step's band
+    const bool contiguous_float_;                                       // rows readable as float arrays
     std::optional<Eigen::Vector3d> support_normal_;
 };
 
