@@ -408,29 +408,57 @@ private:
         // Each coordinate moves one way as k grows (rounding keeps the order), so where the first
         // and the last step are clear of the border, every step between is.
         const bool all_inside = inside(1) && inside(max_steps + 1);
+        Step fell;
+        const bool fell_away =
+            contiguous_float_
+                ? walk_until_fall(r, c, su, sv, step_px, max_steps, all_inside, z1, fell,
+                                  [this](int v, int u) { return static_cast<double>(depth_.row<float>(v)[u]); })
+                : walk_until_fall(r, c, su, sv, step_px, max_steps, all_inside, z1, fell,
+                                  [this](int v, int u) { return depth_.at(v, u); });
+        if (!fell_away) return std::nullopt;
+        return partner(r, c, n1u, n1v, z1, limits, plane, tangent1, fell.u, fell.v, fell.last_u, fell.last_v, su, sv,
+                       fell.k);
+    }
 
+    // Where a walk left the surface: step k at (u, v), the last pixel on it (last_u, last_v).
+    struct Step {
+        int k = 0, u = 0, v = 0, last_u = 0, last_v = 0;
+    };
+
+    // The walk from (r, c), step k at (c + su k, r + sv k) rounded, each depth tested against
+    // the line fitted to the inverse depths so far. True where the surface falls away behind the
+    // line (`fell` says where); false where the walk meets a hole, the border, something in
+    // front, or no fall within max_steps. One of su, sv is exactly +-1 (a coordinate over its
+    // own magnitude): that axis moves one whole pixel a step, and only the other is rounded.
+    // `depth_at(v, u)` reads the depth (a pointer read where rows are float arrays).
+    template <typename DepthAt>
+    bool walk_until_fall(int r, int c, double su, double sv, double step_px, int max_steps, bool all_inside, double z1,
+                         Step& fell, const DepthAt& depth_at) const {
+        const bool along_u = std::abs(su) == 1.0;
+        const int du = su > 0.0 ? 1 : -1, dv = sv > 0.0 ? 1 : -1;
         LineFit fit;
         fit.add(0.0, 1.0 / z1);
         int last_u = c, last_v = r;
         for (int k = 1; k <= max_steps + 1; ++k) {
-            const int u = round_to_int(c + su * k);
-            const int v = round_to_int(r + sv * k);
-            if (!all_inside && (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_)) return std::nullopt;
-            const double z = depth_.at(v, u);
-            if (!valid_depth(z)) return std::nullopt;  // the span would cross a hole
+            const int u = along_u ? c + du * k : round_to_int(c + su * k);
+            const int v = along_u ? round_to_int(r + sv * k) : r + dv * k;
+            if (!all_inside && (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_)) return false;
+            const double z = depth_at(v, u);
+            if (!valid_depth(z)) return false;  // the span would cross a hole
             const double s = k * step_px;
             const double predicted = fit.depth_at(s);
             if (std::abs(z - predicted) <= config_.flatness_tolerance_m) {
-                if (k > max_steps) return std::nullopt;  // still on the surface past the maximum opening
+                if (k > max_steps) return false;  // still on the surface past the maximum opening
                 fit.add(s, 1.0 / z);
                 last_u = u;
                 last_v = v;
                 continue;
             }
-            if (z < predicted) return std::nullopt;  // something in front of the surface
-            return partner(r, c, n1u, n1v, z1, limits, plane, tangent1, u, v, last_u, last_v, su, sv, k);
+            if (z < predicted) return false;  // something in front of the surface
+            fell = {k, u, v, last_u, last_v};
+            return true;
         }
-        return std::nullopt;
+        return false;
     }
 
     // The surface fell away at (u, v) on step k: (last_u, last_v) is the partner p2, if the
