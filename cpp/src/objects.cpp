@@ -441,6 +441,13 @@ int ObjectRegions::grow_run(int y, int x, int region) {
             }
             row[nx] = region;
             end = nx;
+            // The same colour further on gets the same answer: marked without asking.
+            for (int run = mask_->same_colour_run(y, nx, step, step > 0 ? cols : -1); run > 0 && row[nx + step] == 0;
+                 --run) {
+                nx += step;
+                row[nx] = region;
+                end = nx;
+            }
         }
         return end;
     };

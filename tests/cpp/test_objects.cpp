@@ -185,9 +185,21 @@ void expect_regions_match_labels(ObjectRegions& regions, const DepthView& depth,
     EXPECT_EQ(labels_seen.size(), static_cast<std::size_t>(objects.count)) << what;
 }
 
-// Blobs of random colours (and of every shape the grid leaves, borders included) on grey.
-std::vector<std::uint8_t> blob_rgb(int rows, int cols, std::uint32_t seed) {
+// Blobs of random colours (and of every shape the grid leaves, borders included) on grey; with
+// `flat`, a few colours only, so rows hold runs of one colour (a flood marks those unasked).
+std::vector<std::uint8_t> blob_rgb(int rows, int cols, std::uint32_t seed, bool flat = false) {
     std::mt19937 rng(seed);
+    if (flat) {
+        std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
+        const std::uint8_t palette[4][3] = {{220, 40, 40}, {230, 60, 20}, {100, 104, 100}, {101, 104, 100}};
+        for (int r = 0; r < rows; ++r) {
+            for (int c = 0; c < cols; ++c) {
+                const int k = ((r / 6) * 7 + (c / 5) * 3) % 5 < 2 || (r * c) % 97 == 0 ? (c / 9) % 2 : 2 + (r % 2);
+                std::copy(palette[k], palette[k] + 3, rgb.begin() + (r * cols + c) * 3);
+            }
+        }
+        return rgb;
+    }
     std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
     for (int r = 0; r < rows; ++r) {
         for (int c = 0; c < cols; ++c) {
@@ -206,8 +218,8 @@ TEST(ObjectRegions, AskedEverywhereTheyAreLabelObjectsComponents) {
     const int rows = 90, cols = 130;
     const float z = 0.5f;
     ObjectRegions regions;  // one for every frame: each reset must forget the last
-    for (const std::uint32_t seed : {1u, 2u}) {
-        const auto rgb = blob_rgb(rows, cols, seed);
+    for (const std::uint32_t seed : {1u, 2u, 3u}) {
+        const auto rgb = blob_rgb(rows, cols, seed, seed == 3u);
         for (const int area : {1, 30, 400}) {
             Config config = color_config();
             config.min_object_area_px = area;

@@ -91,6 +91,19 @@ public:
         }
         return last_answer_;
     }
+    // How many pixels after (r, c), stepping `step` (+1 or -1) along the row and short of column
+    // `stop`, have (r, c)'s colour and so the mask's answer there: with a colour test a flat
+    // face's run is answered by byte compares. 0 without one.
+    int same_colour_run(int r, int c, int step, int stop) const {
+        if (color_ == nullptr) return 0;
+        const std::uint8_t* pixel = rgb_.data + r * rgb_.row_stride + c * rgb_.col_stride;
+        const std::ptrdiff_t next = step * rgb_.col_stride, green = rgb_.channel_stride, blue = 2 * green;
+        int n = 0;
+        for (const std::uint8_t* p = pixel + next; c + (n + 1) * step != stop; p += next, ++n) {
+            if (p[0] != pixel[0] || p[green] != pixel[green] || p[blue] != pixel[blue]) break;
+        }
+        return n;
+    }
     //! The whole mask, 1 on object pixels and 0 elsewhere (a row at a time where the layout allows).
     void fill(cv::Mat1b& mask) const;
 
