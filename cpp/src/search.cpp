@@ -494,7 +494,8 @@ private:
         const auto edge2 = direction(plane, q, q + Eigen::Vector2d(-n2v, n2u));
         const auto closing = direction(plane, p1, p2);
         if (!edge1 || !edge2 || !closing) return std::nullopt;
-        if (std::acos(std::min(1.0, std::abs(edge1->dot(*edge2)))) > config_.antipodal_tolerance) return std::nullopt;
+        // acos(min(1, |dot|)) > tolerance, as beyond_antipodal_tolerance decides it.
+        if (beyond_antipodal_tolerance(std::abs(edge1->dot(*edge2)))) return std::nullopt;
         if (std::abs(closing->dot(*edge1)) > cone_sine_ || std::abs(closing->dot(*edge2)) > cone_sine_) {
             return std::nullopt;
         }
