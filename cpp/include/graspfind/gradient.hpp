@@ -47,7 +47,9 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out);
 // their buffers across frames of one size, so a kept GradientTiles allocates nothing after the first.
 class GradientTiles {
 public:
-    static constexpr int kTileRows = 8, kTileCols = 16;
+    // Four rows: the 5 x 5 windows along an edge touch fewer pixels they do not need than with
+    // eight (measured: 4 x 16 about 3% faster than 8 x 16 on the cluttered frame).
+    static constexpr int kTileRows = 4, kTileCols = 16;
 
     //! A new frame: no tile computed yet. The depth must outlive the reads.
     void reset(const DepthView& depth);
