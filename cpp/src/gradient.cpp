@@ -6,24 +6,32 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 namespace graspfind {
 namespace {
 
 // The reference arithmetic, one pixel: the stencil in double, hypot in double, each result
 // rounded once to float. Every path below gives exactly these floats.
+// `mag` may be null: planes without a magnitude (GradientTiles) skip the hypot.
 inline void reference_pixel(double left, double right, double up, double down, double centre, float& gx, float& gy,
-                            float& mag) {
+                            float* mag) {
     // NaN fails every comparison, so valid_depth rejects it with 0, inf and negatives.
     if (!(valid_depth(left) && valid_depth(right) && valid_depth(up) && valid_depth(down) && valid_depth(centre))) {
-        gx = gy = mag = 0.0f;
+        gx = gy = 0.0f;
+        if (mag) *mag = 0.0f;
         return;
     }
     const double dx = (right - left) / 2.0;
     const double dy = (up - down) / 2.0;
     gx = static_cast<float>(dx);
     gy = static_cast<float>(dy);
-    mag = static_cast<float>(std::hypot(dx, dy));
+    if (mag) *mag = static_cast<float>(std::hypot(dx, dy));
+}
+
+//! Row r of the magnitude plane, or null where the planes have none.
+float* magnitude_row(Gradient& g, int r) {
+    return g.magnitude.empty() ? nullptr : g.magnitude.ptr<float>(r);
 }
 
 // Any byte strides: the reference, pixel by pixel, on the interior rows [r0, r1) and columns
@@ -39,16 +47,17 @@ void gradient_strided(const DepthView& depth, Gradient& g, int r0, int r1, int c
     for (int r = r0; r < r1; ++r) {
         float* gx = g.gx.ptr<float>(r);
         float* gy = g.gy.ptr<float>(r);
-        float* mag = g.magnitude.ptr<float>(r);
+        float* mag = magnitude_row(g, r);
         for (int c = c0; c < c1; ++c) {
-            reference_pixel(at(r, c - 1), at(r, c + 1), at(r - 1, c), at(r + 1, c), at(r, c), gx[c], gy[c], mag[c]);
+            reference_pixel(at(r, c - 1), at(r, c + 1), at(r - 1, c), at(r + 1, c), at(r, c), gx[c], gy[c],
+                            mag ? mag + c : nullptr);
         }
     }
 }
 
 // The reference at column c of a view whose rows are contiguous arrays of T.
 template <typename T>
-void reference_at(const T* above, const T* row, const T* below, int c, float& gx, float& gy, float& mag) {
+void reference_at(const T* above, const T* row, const T* below, int c, float& gx, float& gy, float* mag) {
     reference_pixel(static_cast<double>(row[c - 1]), static_cast<double>(row[c + 1]), static_cast<double>(above[c]),
                     static_cast<double>(below[c]), static_cast<double>(row[c]), gx, gy, mag);
 }
@@ -57,14 +66,14 @@ void reference_at(const T* above, const T* row, const T* below, int c, float& gx
 template <typename T>
 void gradient_row_scalar(const T* above, const T* row, const T* below, int begin, int end, float* gx, float* gy,
                          float* mag) {
-    for (int c = begin; c < end; ++c) reference_at(above, row, below, c, gx[c], gy[c], mag[c]);
+    for (int c = begin; c < end; ++c) reference_at(above, row, below, c, gx[c], gy[c], mag ? mag + c : nullptr);
 }
 
 template <typename T>
 void gradient_rows_scalar(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
     for (int r = r0; r < r1; ++r) {
         gradient_row_scalar(depth.row<T>(r - 1), depth.row<T>(r), depth.row<T>(r + 1), c0, c1, g.gx.ptr<float>(r),
-                            g.gy.ptr<float>(r), g.magnitude.ptr<float>(r));
+                            g.gy.ptr<float>(r), magnitude_row(g, r));
     }
 }
 
@@ -106,7 +115,7 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
         const T* below = depth.row<T>(r + 1);
         float* gx = g.gx.ptr<float>(r);
         float* gy = g.gy.ptr<float>(r);
-        float* mag = g.magnitude.ptr<float>(r);
+        float* mag = magnitude_row(g, r);
         int fixup = 0;
         int c = c0;
         for (; c + 4 <= c1; c += 4) {
@@ -117,6 +126,9 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
                 valid4(centre));
             const __m256d dx = _mm256_mul_pd(_mm256_sub_pd(right, left), half);  // exactly (right - left) / 2
             const __m256d dy = _mm256_mul_pd(_mm256_sub_pd(up, down), half);
+            _mm_storeu_ps(gx + c, _mm256_cvtpd_ps(_mm256_and_pd(dx, ok)));
+            _mm_storeu_ps(gy + c, _mm256_cvtpd_ps(_mm256_and_pd(dy, ok)));
+            if (!mag) continue;
             const __m256d s = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)));
             // |beyond-float bits - 1000...0| <= 1024, as 0 <= bits - (midpoint - 1024) <= 2048.
             const __m256i t = _mm256_sub_epi64(_mm256_and_si256(_mm256_castpd_si256(s), beyond_float), midpoint);
@@ -126,11 +138,47 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
                 _mm256_or_pd(_mm256_cmp_pd(dx, zero, _CMP_NEQ_UQ), _mm256_cmp_pd(dy, zero, _CMP_NEQ_UQ));
             const __m256d small = _mm256_and_pd(_mm256_cmp_pd(s, tiny, _CMP_LT_OQ), nonzero);
             fixup |= _mm256_movemask_pd(_mm256_and_pd(ok, _mm256_or_pd(near, small)));
-            _mm_storeu_ps(gx + c, _mm256_cvtpd_ps(_mm256_and_pd(dx, ok)));
-            _mm_storeu_ps(gy + c, _mm256_cvtpd_ps(_mm256_and_pd(dy, ok)));
             _mm_storeu_ps(mag + c, _mm256_cvtpd_ps(_mm256_and_pd(s, ok)));
         }
         gradient_row_scalar(above, row, below, fixup ? c0 : c, c1, gx, gy, mag);
+    }
+}
+
+// Without a magnitude, float rows go eight pixels at a time in float, and give the reference's
+// bits with no check. float(r - l) is the exact difference rounded once, and so is the
+// reference's float((double(r) - double(l)) / 2) up to the halving: rounding the difference to
+// double first is harmless, as 53 >= 2 * 24 + 2 bits (Figueroa's theorem on double rounding).
+// Halving commutes with rounding to float away from the subnormals, and a half difference
+// below 2^-126 comes from two floats under 2^-101 whose difference, under 2^-125 on a grid of
+// 2^-149 or finer, is itself a float: both sides round the same exact half.
+//! valid_depth on eight float lanes: no float lies in [1e30, float(1e30)).
+__attribute__((target("avx2"))) inline __m256 valid8(__m256 z) {
+    return _mm256_and_ps(_mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_GT_OQ),
+                         _mm256_cmp_ps(z, _mm256_set1_ps(1e30f), _CMP_LT_OQ));
+}
+
+__attribute__((target("avx2"))) void gradient_rows_float_avx2(const DepthView& depth, Gradient& g, int r0, int r1,
+                                                              int c0, int c1) {
+    const __m256 half = _mm256_set1_ps(0.5f);
+    for (int r = r0; r < r1; ++r) {
+        const float* above = depth.row<float>(r - 1);
+        const float* row = depth.row<float>(r);
+        const float* below = depth.row<float>(r + 1);
+        float* gx = g.gx.ptr<float>(r);
+        float* gy = g.gy.ptr<float>(r);
+        int c = c0;
+        for (; c + 8 <= c1; c += 8) {
+            const __m256 left = _mm256_loadu_ps(row + c - 1), right = _mm256_loadu_ps(row + c + 1);
+            const __m256 up = _mm256_loadu_ps(above + c), down = _mm256_loadu_ps(below + c);
+            const __m256 ok = _mm256_and_ps(
+                _mm256_and_ps(_mm256_and_ps(valid8(left), valid8(right)), _mm256_and_ps(valid8(up), valid8(down))),
+                valid8(_mm256_loadu_ps(row + c)));
+            const __m256 dx = _mm256_mul_ps(_mm256_sub_ps(right, left), half);
+            const __m256 dy = _mm256_mul_ps(_mm256_sub_ps(up, down), half);
+            _mm256_storeu_ps(gx + c, _mm256_and_ps(dx, ok));
+            _mm256_storeu_ps(gy + c, _mm256_and_ps(dy, ok));
+        }
+        gradient_row_scalar(above, row, below, c, c1, gx, gy, static_cast<float*>(nullptr));
     }
 }
 
@@ -139,7 +187,12 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
 template <typename T>
 void gradient_contiguous(const DepthView& depth, Gradient& g, int r0, int r1, int c0, int c1) {
 #ifdef GRASPFIND_AVX2
-    if (avx2_enabled()) return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
+    if (avx2_enabled()) {
+        if constexpr (std::is_same_v<T, float>) {
+            if (g.magnitude.empty()) return gradient_rows_float_avx2(depth, g, r0, r1, c0, c1);
+        }
+        return gradient_rows_avx2<T>(depth, g, r0, r1, c0, c1);
+    }
 #endif
     gradient_rows_scalar<T>(depth, g, r0, r1, c0, c1);
 }
@@ -148,10 +201,10 @@ void zero(Gradient& g, int r, int c0, int c1) {
     const auto bytes = static_cast<std::size_t>(c1 - c0) * sizeof(float);
     std::memset(g.gx.ptr<float>(r) + c0, 0, bytes);
     std::memset(g.gy.ptr<float>(r) + c0, 0, bytes);
-    std::memset(g.magnitude.ptr<float>(r) + c0, 0, bytes);
+    if (float* mag = magnitude_row(g, r)) std::memset(mag + c0, 0, bytes);
 }
 
-// depth_gradient's gx, gy and magnitude on the window [r0, r1) x [c0, c1) of planes already
+// depth_gradient's gx, gy and magnitude (where the planes have one) on the window [r0, r1) x [c0, c1) of planes already
 // sized to the depth: the image border zero, the interior computed. Every pixel of the window
 // is written, and each pixel's values depend on nothing but its stencil, so any tiling of the
 // image gives the same planes.
@@ -176,11 +229,15 @@ void gradient_window(const DepthView& depth, Gradient& g, int r0, int r1, int c0
     }
 }
 
-void create_planes(const DepthView& depth, Gradient& g) {
+void create_planes(const DepthView& depth, Gradient& g, bool with_magnitude) {
     // create() keeps a plane's buffer when its size and type already match.
     g.gx.create(depth.rows, depth.cols);
     g.gy.create(depth.rows, depth.cols);
-    g.magnitude.create(depth.rows, depth.cols);
+    if (with_magnitude) {
+        g.magnitude.create(depth.rows, depth.cols);
+    } else {
+        g.magnitude.release();
+    }
 }
 
 // ---------------------------------------------------------------- edges
@@ -189,7 +246,7 @@ void create_planes(const DepthView& depth, Gradient& g) {
 template <typename T>
 bool is_edge(const T* above, const T* row, const T* below, int c, float threshold) {
     float gx, gy, mag;
-    reference_at(above, row, below, c, gx, gy, mag);
+    reference_at(above, row, below, c, gx, gy, &mag);
     return mag >= threshold;
 }
 
@@ -304,7 +361,7 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) 
 
 void GradientTiles::reset(const DepthView& depth) {
     depth_ = depth;
-    create_planes(depth, planes_);
+    create_planes(depth, planes_, false);
     const int tile_rows = (depth.rows + kTileRows - 1) / kTileRows;
     tile_cols_ = (depth.cols + kTileCols - 1) / kTileCols;
     done_.assign(static_cast<std::size_t>(tile_rows) * static_cast<std::size_t>(tile_cols_), 0);
@@ -324,7 +381,7 @@ Gradient depth_gradient(const DepthView& depth, bool with_direction) {
 }
 
 void depth_gradient(const DepthView& depth, Gradient& g, bool with_direction) {
-    create_planes(depth, g);
+    create_planes(depth, g, true);
     gradient_window(depth, g, 0, depth.rows, 0, depth.cols);
     if (!with_direction) {
         g.direction.release();

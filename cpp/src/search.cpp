@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace graspfind {
 namespace {
@@ -141,7 +142,6 @@ public:
           config_(config),
           rows_(depth.rows),
           cols_(depth.cols),
-          threshold_(static_cast<float>(config.edge_threshold)),
           cone_sine_(std::sin(std::atan(config.friction_coef))),
           diagonal_px_(std::hypot(depth.rows, depth.cols)),
           min_cos_to_support_(std::cos(config.max_surface_slope)),
@@ -151,6 +151,12 @@ public:
           contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
         // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
         // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
+        // find_edges' list as one bit a pixel, for edge_within_one.
+        edge_bits_.assign((static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_) + 63) / 64, 0);
+        for (const int edge : edges) {
+            const auto i = static_cast<std::size_t>(edge);
+            edge_bits_[i / 64] |= std::uint64_t{1} << (i % 64);
+        }
         if (camera && support.found) {
             const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
                                     support.a * camera->cx + support.b * camera->cy + support.c);
@@ -264,6 +270,18 @@ private:
             if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_ || !agrees(y, x)) return false;
         }
         return true;
+    }
+
+    // Whether the 3 x 3 window at the interior pixel (r, c) holds an edge pixel, one whose
+    // gradient magnitude is at least the threshold: one of find_edges' list.
+    bool edge_within_one(int r, int c) const {
+        for (int y = r - 1; y <= r + 1; ++y) {
+            const auto first = static_cast<std::size_t>(y * cols_ + c - 1);
+            for (std::size_t i = first; i < first + 3; ++i) {
+                if (edge_bits_[i / 64] >> (i % 64) & 1u) return true;
+            }
+        }
+        return false;
     }
 
     // The farthest valid depth within two pixels of (r, c), 0 where none is valid.
@@ -470,12 +488,7 @@ private:
         // opposite to p1's; a diagonal walk can step over the edge's one-pixel outer band, so
         // look around (u, v) for it. At a crease (no step edge there) it is read one pixel
         // further, on the side face, from the planes' inverse-depth difference.
-        bool step_edge = false;
-        gradient_.require(v - 1, v + 1, u - 1, u + 1);
-        for (int y = v - 1; y <= v + 1; ++y)
-            for (int x = u - 1; x <= u + 1; ++x)
-                step_edge = step_edge || gradient_.planes().magnitude(y, x) >= threshold_;
-        const bool crease = plane && !step_edge;
+        const bool crease = plane && !edge_within_one(v, u);
         const int cu = round_to_int(c + su * (k + 1));
         const int cv = round_to_int(r + sv * (k + 1));
         if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return std::nullopt;
@@ -525,7 +538,6 @@ private:
     const std::optional<Camera>& camera_;
     const Config& config_;
     const int rows_, cols_;
-    const float threshold_;
     const double cone_sine_;
     const double diagonal_px_;
     const double min_cos_to_support_;
@@ -533,6 +545,7 @@ private:
     const double clearly_beyond_antipodal_, clearly_within_antipodal_;  // agrees_at_step's band
     const bool contiguous_float_;                                       // rows readable as float arrays
     std::optional<Eigen::Vector3d> support_normal_;
+    std::vector<std::uint64_t> edge_bits_;  // bit r * cols + c: (r, c) is an edge pixel
 };
 
 }  // namespace

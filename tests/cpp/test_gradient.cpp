@@ -162,7 +162,7 @@ void expect_reference_edges(const DepthView& view, const Gradient& slow, const s
 }
 
 // GradientTiles read through windows at random places (the border included) equal the
-// reference inside every window required, after any order of requests.
+// reference's gx and gy inside every window required, after any order of requests.
 void expect_reference_tiles(const DepthView& view, const Gradient& slow, const std::string& what) {
     GradientTiles tiles;
     tiles.reset(view);
@@ -176,16 +176,15 @@ void expect_reference_tiles(const DepthView& view, const Gradient& slow, const s
             for (int c = std::max(c0, 0); c <= std::min(c1, view.cols - 1); ++c) {
                 const Gradient& g = tiles.planes();
                 ASSERT_TRUE(std::memcmp(&g.gx(r, c), &slow.gx(r, c), 4) == 0 &&
-                            std::memcmp(&g.gy(r, c), &slow.gy(r, c), 4) == 0 &&
-                            std::memcmp(&g.magnitude(r, c), &slow.magnitude(r, c), 4) == 0)
+                            std::memcmp(&g.gy(r, c), &slow.gy(r, c), 4) == 0)
                     << what << ": tiles at (" << r << ", " << c << ")";
             }
         }
     }
     tiles.require(0, view.rows - 1, 0, view.cols - 1);  // the whole image: the reference planes
-    EXPECT_TRUE(same_bits(tiles.planes().gx, slow.gx) && same_bits(tiles.planes().gy, slow.gy) &&
-                same_bits(tiles.planes().magnitude, slow.magnitude))
+    EXPECT_TRUE(same_bits(tiles.planes().gx, slow.gx) && same_bits(tiles.planes().gy, slow.gy))
         << what << ": all tiles";
+    EXPECT_TRUE(tiles.planes().magnitude.empty()) << what << ": tiles keep no magnitude";
 }
 
 // depth_gradient's planes, find_edges and GradientTiles, each against the reference.

@@ -40,11 +40,12 @@ void depth_gradient(const DepthView& depth, Gradient& out, bool with_direction =
 // rest (the edges and a few near them) get the exact arithmetic.
 void find_edges(const DepthView& depth, float threshold, std::vector<int>& out);
 
-// depth_gradient's gx, gy and magnitude computed only where they are read: in tiles of
-// kTileRows x kTileCols pixels, each the first time a window touching it is required, with
-// depth_gradient's own arithmetic, so every value read equals depth_gradient's to the bit.
-// The search reads the gradient only near edges, a few percent of the image. The planes keep
-// their buffers across frames of one size, so a kept GradientTiles allocates nothing after the first.
+// depth_gradient's gx and gy computed only where they are read: in tiles of kTileRows x
+// kTileCols pixels, each the first time a window touching it is required, with depth_gradient's
+// own arithmetic, so every value read equals depth_gradient's to the bit. The search reads the
+// gradient only near edges, a few percent of the image, and the magnitude not at all (where
+// it is at least the threshold is find_edges' list): the magnitude plane stays empty. The planes
+// keep their buffers across frames of one size, so a kept GradientTiles allocates nothing after the first.
 class GradientTiles {
 public:
     // Four rows: the 5 x 5 windows along an edge touch fewer pixels they do not need than with
@@ -69,7 +70,7 @@ public:
             }
         }
     }
-    //! The planes: only values inside required windows are meaningful.
+    //! The planes gx and gy: only values inside required windows are meaningful.
     const Gradient& planes() const { return planes_; }
 
 private:
