@@ -454,26 +454,26 @@ private:
                          Step& fell, const DepthAt& depth_at) const {
         const bool along_u = std::abs(su) == 1.0;
         const int du = su > 0.0 ? 1 : -1, dv = sv > 0.0 ? 1 : -1;
+        const auto u_at = [&](int k) { return along_u ? c + du * k : round_to_int(c + su * k); };
+        const auto v_at = [&](int k) { return along_u ? round_to_int(r + sv * k) : r + dv * k; };
+        const double tolerance = config_.flatness_tolerance_m;
         LineFit fit;
         fit.add(0.0, 1.0 / z1);
-        int last_u = c, last_v = r;
         for (int k = 1; k <= max_steps + 1; ++k) {
-            const int u = along_u ? c + du * k : round_to_int(c + su * k);
-            const int v = along_u ? round_to_int(r + sv * k) : r + dv * k;
+            const int u = u_at(k), v = v_at(k);
             if (!all_inside && (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_)) return false;
             const double z = depth_at(v, u);
             if (!valid_depth(z)) return false;  // the span would cross a hole
             const double s = k * step_px;
             const double predicted = fit.depth_at(s);
-            if (std::abs(z - predicted) <= config_.flatness_tolerance_m) {
+            if (std::abs(z - predicted) <= tolerance) {
                 if (k > max_steps) return false;  // still on the surface past the maximum opening
                 fit.add(s, 1.0 / z);
-                last_u = u;
-                last_v = v;
                 continue;
             }
             if (z < predicted) return false;  // something in front of the surface
-            fell = {k, u, v, last_u, last_v};
+            // The last pixel on the surface: the step before, or p1 itself.
+            fell = {k, u, v, k > 1 ? u_at(k - 1) : c, k > 1 ? v_at(k - 1) : r};
             return true;
         }
         return false;
