@@ -38,8 +38,15 @@ std::optional<Eigen::Vector2d> perpendicular_in_plane(const Camera& camera, cons
                                                       const Eigen::Vector2d& tangent, const Eigen::Vector2d& inward,
                                                       const Eigen::Vector3d& plane_normal,
                                                       const Eigen::Vector3d& plane_point) {
-    const auto a = ray_plane(camera, p1, plane_normal, plane_point);
-    const auto b = ray_plane(camera, p1 + tangent, plane_normal, plane_point);
+    return perpendicular_in_plane(camera, p1, ray_plane(camera, p1, plane_normal, plane_point),
+                                  ray_plane(camera, p1 + tangent, plane_normal, plane_point), inward, plane_normal);
+}
+
+std::optional<Eigen::Vector2d> perpendicular_in_plane(const Camera& camera, const Eigen::Vector2d& p1,
+                                                      const std::optional<Eigen::Vector3d>& a,
+                                                      const std::optional<Eigen::Vector3d>& b,
+                                                      const Eigen::Vector2d& inward,
+                                                      const Eigen::Vector3d& plane_normal) {
     if (!a || !b) return std::nullopt;
     const Eigen::Vector3d along = plane_normal.cross(*b - *a);  // in the plane, perpendicular to the edge
     if (!(along.norm() > 0.0)) return std::nullopt;

@@ -126,7 +126,17 @@ Limits limits_at(double z, const std::optional<Camera>& camera, const Config& co
 // The plane of the surface beside an edge, in the camera frame.
 struct Plane {
     Eigen::Vector3d normal, point;
+    // Where the rays through p1 and p1 + tangent1 meet it: the walk's direction and the partner's
+    // edge and closing line all start from these.
+    std::optional<Eigen::Vector3d> at_p1, at_along;
 };
+
+//! The unit direction from 3-D point a to b, where both exist and differ.
+std::optional<Eigen::Vector3d> direction_between(const std::optional<Eigen::Vector3d>& a,
+                                                 const std::optional<Eigen::Vector3d>& b) {
+    if (!a || !b || !((*b - *a).norm() > 0.0)) return std::nullopt;
+    return Eigen::Vector3d((*b - *a).normalized());
+}
 
 // One run of the search over a frame: the inputs, the constants derived from them, and the
 // tests a pair must pass, each a method; from_edge() walks from one edge pixel.
@@ -337,17 +347,17 @@ private:
         const auto normal = surface_normal(depth_, *camera_, au, av);
         const auto point = point_at(depth_, *camera_, au, av);
         if (!normal || !point) return std::nullopt;
-        return Plane{*normal, *point};
+        const Eigen::Vector2d p1(c, r), tangent1(-n1v, n1u);
+        return Plane{*normal, *point, ray_plane(*camera_, p1, *normal, *point),
+                     ray_plane(*camera_, p1 + tangent1, *normal, *point)};
     }
 
     //! The unit direction from pixel a to pixel b, in the plane or in the image.
     std::optional<Eigen::Vector3d> direction(const std::optional<Plane>& plane, const Eigen::Vector2d& a,
                                              const Eigen::Vector2d& b) const {
         if (!plane) return Eigen::Vector3d(b.x() - a.x(), b.y() - a.y(), 0.0).normalized();
-        const auto pa = ray_plane(*camera_, a, plane->normal, plane->point);
-        const auto pb = ray_plane(*camera_, b, plane->normal, plane->point);
-        if (!pa || !pb || !((*pb - *pa).norm() > 0.0)) return std::nullopt;
-        return Eigen::Vector3d((*pb - *pa).normalized());
+        return direction_between(ray_plane(*camera_, a, plane->normal, plane->point),
+                                 ray_plane(*camera_, b, plane->normal, plane->point));
     }
 
     // The midpoint may fall between pixels: read all the pixels it touches, so a mirrored image
@@ -410,7 +420,8 @@ private:
         }
         Eigen::Vector2d walk = inward;
         if (plane) {
-            if (const auto d = perpendicular_in_plane(*camera_, p1, tangent1, inward, plane->normal, plane->point)) {
+            if (const auto d =
+                    perpendicular_in_plane(*camera_, p1, plane->at_p1, plane->at_along, inward, plane->normal)) {
                 walk = *d;
             }
         }
@@ -503,9 +514,12 @@ private:
         // Antipodal: the two edges parallel within antipodal_tolerance. Friction: the closing
         // line within the cone around each contact normal, i.e. at most sin(cone) along either edge.
         const Eigen::Vector2d p1(c, r), q(u, v), p2(last_u, last_v);
-        const auto edge1 = direction(plane, p1, p1 + tangent1);
+        const auto edge1 =
+            plane ? direction_between(plane->at_p1, plane->at_along) : direction(plane, p1, p1 + tangent1);
         const auto edge2 = direction(plane, q, q + Eigen::Vector2d(-n2v, n2u));
-        const auto closing = direction(plane, p1, p2);
+        const auto closing = plane
+                                 ? direction_between(plane->at_p1, ray_plane(*camera_, p2, plane->normal, plane->point))
+                                 : direction(plane, p1, p2);
         if (!edge1 || !edge2 || !closing) return std::nullopt;
         // acos(min(1, |dot|)) > tolerance, as beyond_antipodal_tolerance decides it.
         if (beyond_antipodal_tolerance(std::abs(edge1->dot(*edge2)))) return std::nullopt;

@@ -36,5 +36,11 @@ std::optional<Eigen::Vector2d> perpendicular_in_plane(const Camera& camera, cons
                                                       const Eigen::Vector2d& tangent, const Eigen::Vector2d& inward,
                                                       const Eigen::Vector3d& plane_normal,
                                                       const Eigen::Vector3d& plane_point);
+//! The same from ray_plane's points for p1 and p1 + tangent, where the caller has them already.
+std::optional<Eigen::Vector2d> perpendicular_in_plane(const Camera& camera, const Eigen::Vector2d& p1,
+                                                      const std::optional<Eigen::Vector3d>& at_p1,
+                                                      const std::optional<Eigen::Vector3d>& at_along,
+                                                      const Eigen::Vector2d& inward,
+                                                      const Eigen::Vector3d& plane_normal);
 
 }  // namespace graspfind
