@@ -1,8 +1,8 @@
 #include "graspfind/spatial_hash.hpp"
 
 #include <algorithm>
-#include <numeric>
 #include <stdexcept>
+#include <utility>
 
 namespace graspfind {
 
@@ -19,15 +19,17 @@ SpatialHash::SpatialHash(const std::vector<Eigen::Vector2d>& points, double radi
         if (std::abs(cx) > 2e9 || std::abs(cy) > 2e9) throw std::invalid_argument("points: a centre is out of range");
         cells_.push_back({static_cast<std::int64_t>(cx), static_cast<std::int64_t>(cy)});
     }
+    // By cell, and within a cell by index (what a stable sort by cell gives), each key computed once.
+    std::vector<std::pair<std::uint64_t, std::size_t>> keyed(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) keyed[i] = {key(cells_[i]), i};
+    std::sort(keyed.begin(), keyed.end());
     order_.resize(points.size());
-    std::iota(order_.begin(), order_.end(), std::size_t{0});
-    std::stable_sort(order_.begin(), order_.end(),
-                     [&](std::size_t a, std::size_t b) { return key(cells_[a]) < key(cells_[b]); });
+    for (std::size_t i = 0; i < keyed.size(); ++i) order_[i] = keyed[i].second;
     runs_.reserve(points.size());
-    for (std::size_t k = 0; k < order_.size();) {
-        const std::uint64_t cell = key(cells_[order_[k]]);
+    for (std::size_t k = 0; k < keyed.size();) {
+        const std::uint64_t cell = keyed[k].first;
         std::size_t end = k + 1;
-        while (end < order_.size() && key(cells_[order_[end]]) == cell) ++end;
+        while (end < keyed.size() && keyed[end].first == cell) ++end;
         runs_.emplace(cell, Run{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(end)});
         k = end;
     }
