@@ -47,10 +47,12 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
             sx += xs[k];
             sy += ys[k];
         }
-        if (gx[4] * gx0 + gy[4] * gy0 > 0.0) {
-            sx += gx[4];
-            sy += gy[4];
-        }
+        // The fifth column too without a branch (its test is as likely to fail as to pass).
+        const __m128d x4 = _mm_set_sd(gx[4]), y4 = _mm_set_sd(gy[4]);
+        const __m128d agree4 = _mm_cmpgt_sd(
+            _mm_add_sd(_mm_mul_sd(x4, _mm_set_sd(gx0)), _mm_mul_sd(y4, _mm_set_sd(gy0))), _mm_setzero_pd());
+        sx += _mm_cvtsd_f64(_mm_and_pd(x4, agree4));
+        sy += _mm_cvtsd_f64(_mm_and_pd(y4, agree4));
     }
 }
 #endif
@@ -97,11 +99,13 @@ private:
 };
 
 // std::lround (halves away from zero) without the libm call the walk would make twice a step:
-// the truncation and the fraction x - trunc(x) are exact for |x| < 2^31.
+// the truncation and the fraction x - trunc(x) are exact for |x| < 2^31. No branch: along a slanted
+// walk the fraction is as likely above a half as below (callgrind counted 7k mispredictions a
+// cluttered frame from the branching form).
 inline int round_to_int(double x) {
     const int i = static_cast<int>(x);
     const double fraction = x - static_cast<double>(i);
-    return fraction >= 0.5 ? i + 1 : (fraction <= -0.5 ? i - 1 : i);
+    return i + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
 }
 
 struct Limits {
