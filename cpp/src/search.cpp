@@ -58,6 +58,61 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
 #endif
 
 #ifdef GRASPFIND_AVX2
+// The same sums in whatever order the lanes take, where that order cannot matter: where every
+// partial sum is exact. Each term is a float, a multiple of 2^-23 of its leading power of two;
+// with every nonzero float in the window within 2^24 of the others in exponent, all are
+// multiples of the smallest one's quantum, and 25 of them sum, in any grouping, to under 2^53
+// such quanta. So the lanes give the ordered loop's bits. False, having summed nothing, where
+// the window's floats spread wider or one is subnormal: the caller sums in order.
+__attribute__((target("avx2"))) bool add_agreeing_5x5_unordered_avx2(const Gradient& g, int y0, int x0, double gx0,
+                                                                     double gy0, double& sx, double& sy) {
+    const __m256d ex = _mm256_set1_pd(gx0), ey = _mm256_set1_pd(gy0), zero = _mm256_setzero_pd();
+    const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
+    const __m256i exponent = _mm256_set1_epi32(0x7F800000), magnitude = _mm256_set1_epi32(0x7FFFFFFF);
+    const __m256i one = _mm256_set1_epi32(1), izero = _mm256_setzero_si256();
+    __m256d sum_x = zero, sum_y = zero;
+    __m256i most = izero, least = _mm256_set1_epi32(-1), subnormal = izero;
+    for (int y = y0; y < y0 + 5; ++y) {
+        const __m256 row_x = _mm256_maskload_ps(g.gx.ptr<float>(y) + x0, five);
+        const __m256 row_y = _mm256_maskload_ps(g.gy.ptr<float>(y) + x0, five);
+        for (const __m256 row : {row_x, row_y}) {
+            const __m256i bits = _mm256_castps_si256(row);
+            const __m256i e = _mm256_and_si256(bits, exponent);
+            most = _mm256_max_epi32(most, e);
+            least = _mm256_min_epu32(least, _mm256_sub_epi32(e, one));  // a zero's e - 1 wraps: no bound
+            subnormal = _mm256_or_si256(
+                subnormal, _mm256_andnot_si256(_mm256_cmpeq_epi32(_mm256_and_si256(bits, magnitude), izero),
+                                               _mm256_cmpeq_epi32(e, izero)));
+        }
+        for (int half = 0; half < 2; ++half) {
+            const __m256d a =
+                _mm256_cvtps_pd(half == 0 ? _mm256_castps256_ps128(row_x) : _mm256_extractf128_ps(row_x, 1));
+            const __m256d b =
+                _mm256_cvtps_pd(half == 0 ? _mm256_castps256_ps128(row_y) : _mm256_extractf128_ps(row_y, 1));
+            const __m256d agree =
+                _mm256_cmp_pd(_mm256_add_pd(_mm256_mul_pd(a, ex), _mm256_mul_pd(b, ey)), zero, _CMP_GT_OQ);
+            sum_x = _mm256_add_pd(sum_x, _mm256_and_pd(a, agree));
+            sum_y = _mm256_add_pd(sum_y, _mm256_and_pd(b, agree));
+        }
+    }
+    alignas(32) std::int32_t hi[8], lo[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), most);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), least);
+    const std::int32_t e_max = *std::max_element(hi, hi + 8);
+    const auto e_min = static_cast<std::uint32_t>(*std::min_element(lo, lo + 8, [](std::int32_t a, std::int32_t b) {
+        return static_cast<std::uint32_t>(a) < static_cast<std::uint32_t>(b);
+    }));
+    // Every e is a multiple of 2^23; e_min is the smallest nonzero one less 1 (2^32 - 1 if none).
+    if (!_mm256_testz_si256(subnormal, subnormal) || e_max == 0x7F800000) return false;
+    if (e_min != 0xFFFFFFFFu && static_cast<std::uint32_t>(e_max) - (e_min + 1) > (24u << 23)) return false;
+    alignas(32) double xs[4], ys[4];
+    _mm256_store_pd(xs, sum_x);
+    _mm256_store_pd(ys, sum_y);
+    sx = (xs[0] + xs[1]) + (xs[2] + xs[3]);
+    sy = (ys[0] + ys[1]) + (ys[2] + ys[3]);
+    return true;
+}
+
 // The farthest valid depth (0 where none is) over the 5 x 5 window at (y0, x0) of a view with
 // contiguous float32 rows. valid_depth in float: no float lies in [1e30, float(1e30)).
 __attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth, int y0, int x0) {
@@ -196,6 +251,7 @@ private:
         gradient_.require(y0, y1, x0, x1);
 #ifdef GRASPFIND_AVX2
         if (y1 - y0 == 4 && x1 - x0 == 4 && avx2_enabled()) {
+            if (add_agreeing_5x5_unordered_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy)) return;
             add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
             return;
         }
