@@ -9,3 +9,15 @@
 #define GRASPFIND_AVX2 1
 #include <immintrin.h>
 #endif
+
+#ifdef GRASPFIND_AVX2
+namespace graspfind {
+
+//! valid_depth on eight float lanes (all bits set where valid): no float lies in [1e30, float(1e30)).
+__attribute__((target("avx2"))) inline __m256 valid_depth8(__m256 z) {
+    return _mm256_and_ps(_mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_GT_OQ),
+                         _mm256_cmp_ps(z, _mm256_set1_ps(1e30f), _CMP_LT_OQ));
+}
+
+}  // namespace graspfind
+#endif

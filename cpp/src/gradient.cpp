@@ -151,12 +151,6 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
 // Halving commutes with rounding to float away from the subnormals, and a half difference
 // below 2^-126 comes from two floats under 2^-101 whose difference, under 2^-125 on a grid of
 // 2^-149 or finer, is itself a float: both sides round the same exact half.
-//! valid_depth on eight float lanes: no float lies in [1e30, float(1e30)).
-__attribute__((target("avx2"))) inline __m256 valid8(__m256 z) {
-    return _mm256_and_ps(_mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_GT_OQ),
-                         _mm256_cmp_ps(z, _mm256_set1_ps(1e30f), _CMP_LT_OQ));
-}
-
 __attribute__((target("avx2"))) void gradient_rows_float_avx2(const DepthView& depth, Gradient& g, int r0, int r1,
                                                               int c0, int c1) {
     const __m256 half = _mm256_set1_ps(0.5f);
@@ -170,9 +164,9 @@ __attribute__((target("avx2"))) void gradient_rows_float_avx2(const DepthView& d
         for (; c + 8 <= c1; c += 8) {
             const __m256 left = _mm256_loadu_ps(row + c - 1), right = _mm256_loadu_ps(row + c + 1);
             const __m256 up = _mm256_loadu_ps(above + c), down = _mm256_loadu_ps(below + c);
-            const __m256 ok = _mm256_and_ps(
-                _mm256_and_ps(_mm256_and_ps(valid8(left), valid8(right)), _mm256_and_ps(valid8(up), valid8(down))),
-                valid8(_mm256_loadu_ps(row + c)));
+            const __m256 ok = _mm256_and_ps(_mm256_and_ps(_mm256_and_ps(valid_depth8(left), valid_depth8(right)),
+                                                          _mm256_and_ps(valid_depth8(up), valid_depth8(down))),
+                                            valid_depth8(_mm256_loadu_ps(row + c)));
             const __m256 dx = _mm256_mul_ps(_mm256_sub_ps(right, left), half);
             const __m256 dy = _mm256_mul_ps(_mm256_sub_ps(up, down), half);
             _mm256_storeu_ps(gx + c, _mm256_and_ps(dx, ok));

@@ -114,15 +114,13 @@ __attribute__((target("avx2"))) bool add_agreeing_5x5_unordered_avx2(const Gradi
 }
 
 // The farthest valid depth (0 where none is) over the 5 x 5 window at (y0, x0) of a view with
-// contiguous float32 rows. valid_depth in float: no float lies in [1e30, float(1e30)).
+// contiguous float32 rows.
 __attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth, int y0, int x0) {
     const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
-    const __m256 zero = _mm256_setzero_ps(), too_far = _mm256_set1_ps(1e30f);
-    __m256 farthest = zero;
+    __m256 farthest = _mm256_setzero_ps();
     for (int y = y0; y < y0 + 5; ++y) {
         const __m256 z = _mm256_maskload_ps(depth.row<float>(y) + x0, five);
-        const __m256 valid = _mm256_and_ps(_mm256_cmp_ps(z, zero, _CMP_GT_OQ), _mm256_cmp_ps(z, too_far, _CMP_LT_OQ));
-        farthest = _mm256_max_ps(farthest, _mm256_and_ps(z, valid));
+        farthest = _mm256_max_ps(farthest, _mm256_and_ps(z, valid_depth8(z)));
     }
     alignas(32) float lanes[8];
     _mm256_store_ps(lanes, farthest);
