@@ -55,9 +55,7 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
         sy += _mm_cvtsd_f64(_mm_and_pd(y4, agree4));
     }
 }
-#endif
 
-#ifdef GRASPFIND_AVX2
 // The same sums in whatever order the lanes take, where that order cannot matter: where every
 // partial sum is exact. Each term is a float, a multiple of 2^-23 of its leading power of two;
 // with every nonzero float in the window within 2^24 of the others in exponent, all are
@@ -216,14 +214,14 @@ public:
           clearly_beyond_antipodal_(cos_antipodal_ - 1e-9 - 1e-12),
           clearly_within_antipodal_(cos_antipodal_ + 1e-9 + 1e-12),
           contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
-        // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
-        // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
         // find_edges' list as one bit a pixel, for edge_within_one.
         edge_bits_.assign((static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_) + 63) / 64, 0);
         for (const int edge : edges) {
             const auto i = static_cast<std::size_t>(edge);
             edge_bits_[i / 64] |= std::uint64_t{1} << (i % 64);
         }
+        // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
+        // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
         if (camera && support.found) {
             const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
                                     support.a * camera->cx + support.b * camera->cy + support.c);

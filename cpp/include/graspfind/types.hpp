@@ -141,8 +141,8 @@ struct Candidate {
     Eigen::Vector2i p1 = Eigen::Vector2i::Zero();      //!< first contact (u, v)
     Eigen::Vector2i p2 = Eigen::Vector2i::Zero();      //!< second contact (u, v)
     double depth = 0.0;                                //!< metres at the centre
-    int object_id =
-        0;  //!< the object region the centre lies on: 1, 2, ... in raster order of the regions' first pixels
+    //! The object region the centre lies on: 1, 2, ... in raster order of the regions' first pixels.
+    int object_id = 0;
 };
 
 // The similarity of one candidate to all others (score stage).
