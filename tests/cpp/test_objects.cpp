@@ -189,23 +189,19 @@ void expect_regions_match_labels(ObjectRegions& regions, const DepthView& depth,
 // `flat`, a few colours only, so rows hold runs of one colour (a flood marks those unasked).
 std::vector<std::uint8_t> blob_rgb(int rows, int cols, std::uint32_t seed, bool flat = false) {
     std::mt19937 rng(seed);
-    if (flat) {
-        std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
-        const std::uint8_t palette[4][3] = {{220, 40, 40}, {230, 60, 20}, {100, 104, 100}, {101, 104, 100}};
-        for (int r = 0; r < rows; ++r) {
-            for (int c = 0; c < cols; ++c) {
-                const int k = ((r / 6) * 7 + (c / 5) * 3) % 5 < 2 || (r * c) % 97 == 0 ? (c / 9) % 2 : 2 + (r % 2);
-                std::copy(palette[k], palette[k] + 3, rgb.begin() + (r * cols + c) * 3);
-            }
-        }
-        return rgb;
-    }
+    const std::uint8_t palette[4][3] = {{220, 40, 40}, {230, 60, 20}, {100, 104, 100}, {101, 104, 100}};
     std::vector<std::uint8_t> rgb(static_cast<std::size_t>(rows * cols * 3));
     for (int r = 0; r < rows; ++r) {
         for (int c = 0; c < cols; ++c) {
             const bool blob = ((r / 6) * 7 + (c / 5) * 3) % 5 < 2 || (r * c) % 97 == 0;
+            std::uint8_t* pixel = rgb.data() + static_cast<std::size_t>((r * cols + c) * 3);
+            if (flat) {
+                const std::uint8_t* colour = palette[blob ? (c / 9) % 2 : 2 + r % 2];
+                std::copy(colour, colour + 3, pixel);
+                continue;
+            }
             for (int k = 0; k < 3; ++k)
-                rgb[static_cast<std::size_t>((r * cols + c) * 3 + k)] =
+                pixel[k] =
                     static_cast<std::uint8_t>(blob ? (k == 0 ? 200 + rng() % 56 : rng() % 120) : 100 + rng() % 8);
         }
     }
