@@ -4,6 +4,7 @@ add_library(graspfind_core STATIC
   src/geometry.cpp
   src/objects.cpp
   src/search.cpp
+  src/walk.cpp
   src/spatial_hash.cpp
   src/score.cpp
   src/select.cpp

@@ -4,6 +4,7 @@
 #include "graspfind/pipeline.hpp"
 
 #include "cpu.hpp"
+#include "walk.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -56,6 +57,18 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
     }
 }
 
+// The largest of eight signed ints, and the smallest of eight unsigned ones, in lane 0.
+__attribute__((target("avx2"))) inline __m128i max_of_lanes(__m256i x) {
+    __m128i m = _mm_max_epi32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
+    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0x4E));
+    return _mm_max_epi32(m, _mm_shuffle_epi32(m, 0xB1));
+}
+__attribute__((target("avx2"))) inline __m128i min_of_lanes_unsigned(__m256i x) {
+    __m128i m = _mm_min_epu32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
+    m = _mm_min_epu32(m, _mm_shuffle_epi32(m, 0x4E));
+    return _mm_min_epu32(m, _mm_shuffle_epi32(m, 0xB1));
+}
+
 // The same sums in whatever order the lanes take, where that order cannot matter: where every
 // partial sum is exact. Each term is a float, a multiple of 2^-23 of its leading power of two;
 // with every nonzero float in the window within 2^24 of the others in exponent, all are
@@ -93,21 +106,16 @@ __attribute__((target("avx2"))) bool add_agreeing_5x5_unordered_avx2(const Gradi
             sum_y = _mm256_add_pd(sum_y, _mm256_and_pd(b, agree));
         }
     }
-    alignas(32) std::int32_t hi[8], lo[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), most);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), least);
-    const std::int32_t e_max = *std::max_element(hi, hi + 8);
-    const auto e_min = static_cast<std::uint32_t>(*std::min_element(lo, lo + 8, [](std::int32_t a, std::int32_t b) {
-        return static_cast<std::uint32_t>(a) < static_cast<std::uint32_t>(b);
-    }));
+    const std::int32_t e_max = _mm_cvtsi128_si32(max_of_lanes(most));
+    const auto e_min = static_cast<std::uint32_t>(_mm_cvtsi128_si32(min_of_lanes_unsigned(least)));
     // Every e is a multiple of 2^23; e_min is the smallest nonzero one less 1 (2^32 - 1 if none).
     if (!_mm256_testz_si256(subnormal, subnormal) || e_max == 0x7F800000) return false;
     if (e_min != 0xFFFFFFFFu && static_cast<std::uint32_t>(e_max) - (e_min + 1) > (24u << 23)) return false;
-    alignas(32) double xs[4], ys[4];
-    _mm256_store_pd(xs, sum_x);
-    _mm256_store_pd(ys, sum_y);
-    sx = (xs[0] + xs[1]) + (xs[2] + xs[3]);
-    sy = (ys[0] + ys[1]) + (ys[2] + ys[3]);
+    // (x0 + x1) + (x2 + x3), and the same of y: [x0 + x1, y0 + y1, x2 + x3, y2 + y3], halves added.
+    const __m256d pairs = _mm256_hadd_pd(sum_x, sum_y);
+    const __m128d sums = _mm_add_pd(_mm256_castpd256_pd128(pairs), _mm256_extractf128_pd(pairs, 1));
+    sx = _mm_cvtsd_f64(sums);
+    sy = _mm_cvtsd_f64(_mm_unpackhi_pd(sums, sums));
     return true;
 }
 
@@ -125,39 +133,6 @@ __attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth,
     return static_cast<double>(*std::max_element(lanes, lanes + 8));
 }
 #endif
-
-// Least-squares line w(s) = a + b s through the inverse depths walked so far.
-class LineFit {
-public:
-    void add(double s, double w) {
-        n_ += 1.0;
-        s_ += s;
-        w_ += w;
-        ss_ += s * s;
-        sw_ += s * w;
-    }
-    //! The depth the line predicts at s; with a single point, that point's depth.
-    double depth_at(double s) const {
-        const double det = n_ * ss_ - s_ * s_;
-        if (n_ < 2.0 || det <= 0.0) return n_ / w_;
-        const double b = (n_ * sw_ - s_ * w_) / det;
-        const double a = (w_ - b * s_) / n_;
-        return 1.0 / (a + b * s);
-    }
-
-private:
-    double n_ = 0.0, s_ = 0.0, w_ = 0.0, ss_ = 0.0, sw_ = 0.0;
-};
-
-// std::lround (halves away from zero) without the libm call the walk would make twice a step:
-// the truncation and the fraction x - trunc(x) are exact for |x| < 2^31. No branch: along a slanted
-// walk the fraction is as likely above a half as below (callgrind counted 7k mispredictions a
-// cluttered frame from the branching form).
-inline int round_to_int(double x) {
-    const int i = static_cast<int>(x);
-    const double fraction = x - static_cast<double>(i);
-    return i + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
-}
 
 struct Limits {
     double max_px;
@@ -485,65 +460,12 @@ private:
         const double su = walk.x() / dominant, sv = walk.y() / dominant;
         const double step_px = 1.0 / dominant;
         const int max_steps = static_cast<int>(limits.max_px / step_px);
-
-        const auto inside = [&](int k) {
-            const int u = round_to_int(c + su * k), v = round_to_int(r + sv * k);
-            return u >= 1 && v >= 1 && u + 1 < cols_ && v + 1 < rows_;
-        };
-        // Each coordinate moves one way as k grows (rounding keeps the order), so where the first
-        // and the last step are clear of the border, every step between is.
-        const bool all_inside = inside(1) && inside(max_steps + 1);
-        Step fell;
-        const bool fell_away =
-            contiguous_float_
-                ? walk_until_fall(r, c, su, sv, step_px, max_steps, all_inside, z1, fell,
-                                  [this](int v, int u) { return static_cast<double>(depth_.row<float>(v)[u]); })
-                : walk_until_fall(r, c, su, sv, step_px, max_steps, all_inside, z1, fell,
-                                  [this](int v, int u) { return depth_.at(v, u); });
-        if (!fell_away) return std::nullopt;
+        Fall fell;
+        if (!walk_until_fall(depth_, Walk{r, c, su, sv, step_px, max_steps, z1, config_.flatness_tolerance_m}, fell)) {
+            return std::nullopt;
+        }
         return partner(r, c, n1u, n1v, z1, limits, plane, tangent1, fell.u, fell.v, fell.last_u, fell.last_v, su, sv,
                        fell.k);
-    }
-
-    // Where a walk left the surface: step k at (u, v), the last pixel on it (last_u, last_v).
-    struct Step {
-        int k = 0, u = 0, v = 0, last_u = 0, last_v = 0;
-    };
-
-    // The walk from (r, c), step k at (c + su k, r + sv k) rounded, each depth tested against
-    // the line fitted to the inverse depths so far. True where the surface falls away behind the
-    // line (`fell` says where); false where the walk meets a hole, the border, something in
-    // front, or no fall within max_steps. One of su, sv is exactly +-1 (a coordinate over its
-    // own magnitude): that axis moves one whole pixel a step, and only the other is rounded.
-    // `depth_at(v, u)` reads the depth (a pointer read where rows are float arrays).
-    template <typename DepthAt>
-    bool walk_until_fall(int r, int c, double su, double sv, double step_px, int max_steps, bool all_inside, double z1,
-                         Step& fell, const DepthAt& depth_at) const {
-        const bool along_u = std::abs(su) == 1.0;
-        const int du = su > 0.0 ? 1 : -1, dv = sv > 0.0 ? 1 : -1;
-        const auto u_at = [&](int k) { return along_u ? c + du * k : round_to_int(c + su * k); };
-        const auto v_at = [&](int k) { return along_u ? round_to_int(r + sv * k) : r + dv * k; };
-        const double tolerance = config_.flatness_tolerance_m;
-        LineFit fit;
-        fit.add(0.0, 1.0 / z1);
-        for (int k = 1; k <= max_steps + 1; ++k) {
-            const int u = u_at(k), v = v_at(k);
-            if (!all_inside && (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_)) return false;
-            const double z = depth_at(v, u);
-            if (!valid_depth(z)) return false;  // the span would cross a hole
-            const double s = k * step_px;
-            const double predicted = fit.depth_at(s);
-            if (std::abs(z - predicted) <= tolerance) {
-                if (k > max_steps) return false;  // still on the surface past the maximum opening
-                fit.add(s, 1.0 / z);
-                continue;
-            }
-            if (z < predicted) return false;  // something in front of the surface
-            // The last pixel on the surface: the step before, or p1 itself.
-            fell = {k, u, v, k > 1 ? u_at(k - 1) : c, k > 1 ? v_at(k - 1) : r};
-            return true;
-        }
-        return false;
     }
 
     // The surface fell away at (u, v) on step k: (last_u, last_v) is the partner p2, if the

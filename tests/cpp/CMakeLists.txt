@@ -5,6 +5,7 @@ add_executable(graspfind_tests
   test_gradient.cpp
   test_objects.cpp
   test_search.cpp
+  test_walk.cpp
   test_spatial_hash.cpp
   test_score.cpp
   test_select.cpp
@@ -12,7 +13,8 @@ add_executable(graspfind_tests
   test_simd.cpp
 )
 target_link_libraries(graspfind_tests PRIVATE graspfind::core GTest::gtest GTest::gtest_main)
-target_include_directories(graspfind_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# cpp/src too: the walk is an internal unit of the search, tested on its own.
+target_include_directories(graspfind_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/cpp/src)
 graspfind_warnings(graspfind_tests)
 gtest_discover_tests(graspfind_tests DISCOVERY_TIMEOUT 60)
 

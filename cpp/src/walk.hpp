@@ -1,0 +1,45 @@
+// The search's walk across a surface, from an edge pixel inward until the surface falls away:
+// step k reads the depth at (c + su k, r + sv k) rounded and tests it against the line fitted,
+// in inverse depth against the distance s = k step_px walked, to the depths walked so far
+// (planes are affine in inverse depth along an image line, so a flat face gives a line). Its
+// own unit because it is the search's innermost loop: a scalar path, and an AVX2 path four steps
+// at a time that gives the same bits.
+#pragma once
+
+#include "graspfind/types.hpp"
+
+namespace graspfind {
+
+// std::lround (halves away from zero) without the libm call the walk would make twice a step:
+// the truncation and the fraction x - trunc(x) are exact for |x| < 2^31. No branch: along a slanted
+// walk the fraction is as likely above a half as below (callgrind counted 7k mispredictions a
+// cluttered frame from the branching form).
+inline int round_to_int(double x) {
+    const int i = static_cast<int>(x);
+    const double fraction = x - static_cast<double>(i);
+    return i + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
+}
+
+// A walk from the edge pixel (r, c) at depth z1. One of su, sv is exactly +-1 (a direction over
+// its larger magnitude): that axis moves one whole pixel a step, and step_px is the length of a
+// step in pixels. Steps run from 1 to max_steps + 1: the last only to see the surface end.
+struct Walk {
+    int r = 0, c = 0;
+    double su = 0.0, sv = 0.0;
+    double step_px = 1.0;
+    int max_steps = 0;
+    double z1 = 0.0;
+    double tolerance_m = 0.0;  //!< how far a depth may lie off the fitted line and still be on the surface
+};
+
+// Where a walk left the surface: step k at (u, v), the last pixel on it (last_u, last_v).
+struct Fall {
+    int k = 0, u = 0, v = 0, last_u = 0, last_v = 0;
+};
+
+// True where the surface falls away behind the fitted line, more than tolerance_m beyond it
+// (`fell` says where); false where the walk meets a hole (invalid depth), the image's outer
+// one-pixel border, something in front of the line, or no fall within max_steps.
+bool walk_until_fall(const DepthView& depth, const Walk& walk, Fall& fell);
+
+}  // namespace graspfind
