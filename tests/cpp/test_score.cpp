@@ -58,6 +58,13 @@ TEST(SpatialHashScore, MatchesBruteForceWhenAllCandidatesShareOneCell) {
     expect_identical(score_candidates(c, tolerances()), score_candidates_brute_force(c, tolerances()));
 }
 
+TEST(SpatialHashScore, MatchesBruteForceWithAnglesOutsideZeroToPi) {
+    // A caller's angles, shifted by whole turns of pi: the pairs the fmod must fold.
+    auto c = random_candidates(1500, 300.0, 5);
+    for (std::size_t i = 0; i < c.size(); ++i) c[i].angle += M_PI * static_cast<double>(static_cast<int>(i % 7) - 3);
+    expect_identical(score_candidates(c, tolerances()), score_candidates_brute_force(c, tolerances()));
+}
+
 TEST(SimilarityScore, CountsOnlyCandidatesCloseInCentreAngleAndWidth) {
     const std::vector<Candidate> c = {at(0, 0),
                                       at(5, 0),
