@@ -19,5 +19,11 @@ __attribute__((target("avx2"))) inline __m256 valid_depth8(__m256 z) {
                          _mm256_cmp_ps(z, _mm256_set1_ps(1e30f), _CMP_LT_OQ));
 }
 
+//! valid_depth on four double lanes (all bits set where valid).
+__attribute__((target("avx2"))) inline __m256d valid_depth4(__m256d z) {
+    return _mm256_and_pd(_mm256_cmp_pd(z, _mm256_setzero_pd(), _CMP_GT_OQ),
+                         _mm256_cmp_pd(z, _mm256_set1_pd(1e30), _CMP_LT_OQ));
+}
+
 }  // namespace graspfind
 #endif

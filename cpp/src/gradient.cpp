@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <type_traits>
 
 namespace graspfind {
@@ -256,14 +257,43 @@ T edge_bound(float threshold) {
     return std::nextafter(static_cast<T>(bound), T(0));
 }
 
+// Bounds of q that decide without hypot: below `maybe`, no edge (edge_bound); at or above
+// `certain`, with the five depths of the stencil valid, an edge. The upper bound's proof runs as
+// the lower one's: q in T is within (1 + 2^-24)^4 of the exact sum of squares, so q >= 4 t^2 (1 +
+// 2e-4) puts the exact hypot above t (1 + 9e-5), glibc's hypot (within an ulp) above t, and its
+// rounding to float at or above the float t. Overflow to inf needs depths far apart, whose hypot
+// is then far above t too (at most 1.5e30: no float overflows). Where t^2 is tiny or huge, no
+// certain bound (inf): every pixel gets the exact test.
+template <typename T>
+struct EdgeBounds {
+    T maybe, certain;
+};
+template <typename T>
+EdgeBounds<T> edge_bounds(float threshold) {
+    const double certain = 4.0 * static_cast<double>(threshold) * threshold * (1.0 + 2e-4);
+    const bool usable = certain >= 1e-30 && certain < 1e30;
+    return {edge_bound<T>(threshold), usable
+                                          ? std::nextafter(static_cast<T>(certain), std::numeric_limits<T>::infinity())
+                                          : std::numeric_limits<T>::infinity()};
+}
+
+//! Whether the five depths pixel c's stencil reads are all valid.
+template <typename T>
+bool stencil_valid(const T* above, const T* row, const T* below, int c) {
+    return valid_depth(row[c - 1]) && valid_depth(row[c + 1]) && valid_depth(above[c]) && valid_depth(below[c]) &&
+           valid_depth(row[c]);
+}
+
 // Pixels [c0, c1) of one row, one at a time: the same bound, then the exact test.
 template <typename T>
-void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, int c1, T bound, float threshold,
-                         int index0, std::vector<int>& out) {
+void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, int c1, EdgeBounds<T> bounds,
+                         float threshold, int index0, std::vector<int>& out) {
     for (int c = c0; c < c1; ++c) {
         const T a = row[c + 1] - row[c - 1], b = above[c] - below[c];
-        if (a * a + b * b < bound) continue;  // NaN compares false: exact test
-        if (is_edge(above, row, below, c, threshold)) out.push_back(index0 + c);
+        const T q = a * a + b * b;
+        if (q < bounds.maybe) continue;  // NaN compares false: exact test
+        const bool certain = q >= bounds.certain && stencil_valid(above, row, below, c);
+        if (certain || is_edge(above, row, below, c, threshold)) out.push_back(index0 + c);
     }
 }
 
@@ -283,6 +313,14 @@ struct Lanes<float> {
     __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
         return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_NLT_UQ)));
     }
+    __attribute__((target("avx2"))) static unsigned at_least(V a, V b) {
+        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_GE_OQ)));
+    }
+    __attribute__((target("avx2"))) static V valid(V z) { return valid_depth8(z); }
+    __attribute__((target("avx2"))) static unsigned all_valid(V a, V b, V c, V d, V e) {
+        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_and_ps(
+            _mm256_and_ps(_mm256_and_ps(valid(a), valid(b)), _mm256_and_ps(valid(c), valid(d))), valid(e))));
+    }
 };
 template <>
 struct Lanes<double> {
@@ -296,22 +334,37 @@ struct Lanes<double> {
     __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
         return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_NLT_UQ)));
     }
+    __attribute__((target("avx2"))) static unsigned at_least(V a, V b) {
+        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_GE_OQ)));
+    }
+    __attribute__((target("avx2"))) static V valid(V z) { return valid_depth4(z); }
+    __attribute__((target("avx2"))) static unsigned all_valid(V a, V b, V c, V d, V e) {
+        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_and_pd(
+            _mm256_and_pd(_mm256_and_pd(valid(a), valid(b)), _mm256_and_pd(valid(c), valid(d))), valid(e))));
+    }
 };
 
-// A register of pixels at a time, edges_in_row_scalar's arithmetic in T; a lane that is not
-// below the bound (NaN included) gets the exact test. Returns the first column not done.
+// A register of pixels at a time, edges_in_row_scalar's arithmetic and bounds in T; a lane
+// between them (NaN included) gets the exact test. Returns the first column not done.
 template <typename T>
 __attribute__((target("avx2"))) int edges_in_row_avx2(const T* above, const T* row, const T* below, int c0, int c1,
-                                                      T bound, float threshold, int index0, std::vector<int>& out) {
+                                                      EdgeBounds<T> bounds, float threshold, int index0,
+                                                      std::vector<int>& out) {
     using L = Lanes<T>;
-    const typename L::V k = L::set(bound);
+    const typename L::V maybe = L::set(bounds.maybe), certain = L::set(bounds.certain);
     int c = c0;
     for (; c + L::kWidth <= c1; c += L::kWidth) {
-        const typename L::V a = L::sub(L::load(row + c + 1), L::load(row + c - 1));
-        const typename L::V b = L::sub(L::load(above + c), L::load(below + c));
-        for (unsigned lanes = L::not_below(L::add(L::mul(a, a), L::mul(b, b)), k); lanes != 0; lanes &= lanes - 1) {
-            const int x = c + __builtin_ctz(lanes);
-            if (is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
+        const typename L::V left = L::load(row + c - 1), right = L::load(row + c + 1);
+        const typename L::V up = L::load(above + c), down = L::load(below + c);
+        const typename L::V a = L::sub(right, left), b = L::sub(up, down);
+        const typename L::V q = L::add(L::mul(a, a), L::mul(b, b));
+        unsigned lanes = L::not_below(q, maybe);
+        if (lanes == 0) continue;
+        const unsigned sure = L::at_least(q, certain) & L::all_valid(left, right, up, down, L::load(row + c));
+        for (; lanes != 0; lanes &= lanes - 1) {
+            const int lane = __builtin_ctz(lanes);
+            const int x = c + lane;
+            if ((sure >> lane & 1u) || is_edge(above, row, below, x, threshold)) out.push_back(index0 + x);
         }
     }
     return c;
@@ -320,15 +373,15 @@ __attribute__((target("avx2"))) int edges_in_row_avx2(const T* above, const T* r
 
 template <typename T>
 void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>& out) {
-    const T bound = edge_bound<T>(threshold);
+    const EdgeBounds<T> bounds = edge_bounds<T>(threshold);
     for (int r = 1; r + 1 < depth.rows; ++r) {
         const T *above = depth.row<T>(r - 1), *row = depth.row<T>(r), *below = depth.row<T>(r + 1);
         const int index0 = r * depth.cols;
         int c = 1;
 #ifdef GRASPFIND_AVX2
-        if (avx2_enabled()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bound, threshold, index0, out);
+        if (avx2_enabled()) c = edges_in_row_avx2(above, row, below, 1, depth.cols - 1, bounds, threshold, index0, out);
 #endif
-        edges_in_row_scalar(above, row, below, c, depth.cols - 1, bound, threshold, index0, out);
+        edges_in_row_scalar(above, row, below, c, depth.cols - 1, bounds, threshold, index0, out);
     }
 }
 

@@ -109,7 +109,7 @@ __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Wal
     const __m256d su = _mm256_set1_pd(w.su), sv = _mm256_set1_pd(w.sv), step_px = _mm256_set1_pd(w.step_px);
     const __m256d last_step = _mm256_set1_pd(w.max_steps + 1), max_steps = _mm256_set1_pd(w.max_steps);
     const __m256d tolerance = _mm256_set1_pd(w.tolerance_m), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0);
-    const __m256d zero = _mm256_setzero_pd(), far = _mm256_set1_pd(1e30);
+    const __m256d zero = _mm256_setzero_pd();
     const __m256d sign = _mm256_set1_pd(-0.0);
     // The fit after p1 alone: n = 1, sum s = 0, sum w = 1 / z1, sum s^2 = 0, sum s w = 0.
     __m256d sum_s = zero, sum_w = _mm256_set1_pd(1.0 / w.z1), sum_ss = zero, sum_sw = zero;
@@ -121,7 +121,7 @@ __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Wal
         const __m128i v = round_to_int4(_mm256_add_pd(r, _mm256_mul_pd(sv, k_read)));
         const __m128i offset = _mm_add_epi32(_mm_mullo_epi32(v, row_floats), u);
         const __m256d z = _mm256_cvtps_pd(_mm_i32gather_ps(base, offset, 4));
-        const __m256d valid = _mm256_and_pd(_mm256_cmp_pd(z, zero, _CMP_GT_OQ), _mm256_cmp_pd(z, far, _CMP_LT_OQ));
+        const __m256d valid = valid_depth4(z);
         const __m256d s = _mm256_mul_pd(k, step_px);
         const __m256d inverse = _mm256_div_pd(one, z);
         const __m256d ss = _mm256_mul_pd(s, s), sw = _mm256_mul_pd(s, inverse);
