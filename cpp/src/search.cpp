@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 namespace graspfind {
 namespace {
@@ -191,7 +193,12 @@ public:
           contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
         // find_edges' list as one bit a pixel, for edge_within_one.
         edge_bits_.assign((static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_) + 63) / 64, 0);
+        const long long pixels = static_cast<long long>(rows_) * cols_;
         for (const int edge : edges) {
+            if (edge < 0 || edge >= pixels) {
+                throw std::invalid_argument("edges: pixel index " + std::to_string(edge) + " is outside the " +
+                                            std::to_string(rows_) + " x " + std::to_string(cols_) + " image");
+            }
             const auto i = static_cast<std::size_t>(edge);
             edge_bits_[i / 64] |= std::uint64_t{1} << (i % 64);
         }
@@ -206,8 +213,16 @@ public:
 
     std::vector<Candidate> run() const {
         std::vector<Candidate> out;
+        int r = 0, row_start = 0;  // find_edges' list is in raster order: the next row is one step on
         for (const int edge : edges_) {
-            if (auto cand = from_edge(edge / cols_, edge % cols_)) out.push_back(*cand);
+            if (edge - row_start >= cols_ && edge - row_start < 2 * cols_) {
+                ++r;
+                row_start += cols_;
+            } else if (edge < row_start || edge - row_start >= cols_) {
+                r = edge / cols_;
+                row_start = r * cols_;
+            }
+            if (auto cand = from_edge(r, edge - row_start)) out.push_back(*cand);
         }
         number_objects(out);
         return out;
@@ -248,18 +263,25 @@ private:
     // Whether the step edge's normal at (r, c), expecting the outward normal (nu, nv), is within
     // antipodal_tolerance of it: normal_at and beyond_antipodal_tolerance, for on_straight_edge.
     // That test decides by the dot product wherever it is more than 1e-9 off cos(tolerance).
-    // Normalised by sqrt(sx^2 + sy^2) rather than hypot, the dot product is within 1e-14 of
-    // normal_at's (each is a few ulps of two unit products off the true one; sx and sy, sums of
-    // floats, neither overflow nor underflow when squared), so outside a band 1e-12 wider the
-    // cheap one decides the same, and only inside it is the exact one computed.
+    // Here the dot product is p / m, p = sx nu - sy nv and m^2 = sx^2 + sy^2, compared with the
+    // band's ends C through squares (p < C m: p < 0 or p^2 < C^2 m^2, for C >= 0), with no root
+    // or division. Each side is a few roundings off (sx and sy, sums of floats, neither overflow
+    // nor underflow when squared), so it decides as the exact p / m does wherever that is more
+    // than about 1e-15 off C, and p / m is within 1e-14 of normal_at's dot product: outside a band
+    // 1e-12 wider the cheap test decides the same, and only inside it is the exact one computed.
     bool agrees_at_step(int r, int c, double nu, double nv) const {
         double sx, sy;
         agreeing_sum(r, c, nu, -nv, sx, sy);
-        const double m = std::sqrt(sx * sx + sy * sy);
-        if (!(m > 0.0)) return false;
-        const double dot = sx / m * nu - sy / m * nv;
-        if (dot < clearly_beyond_antipodal_) return false;
-        if (dot > clearly_within_antipodal_) return true;
+        const double m2 = sx * sx + sy * sy;
+        if (!(m2 > 0.0)) return false;
+        const double p = sx * nu - sy * nv;
+        // p < C m, for either sign of C (C < 0 only where the tolerance is near pi/2).
+        const double beyond = clearly_beyond_antipodal_;
+        const bool below =
+            beyond >= 0.0 ? p < 0.0 || p * p < beyond * beyond * m2 : p < 0.0 && p * p > beyond * beyond * m2;
+        if (below) return false;
+        const double within = clearly_within_antipodal_;  // > 0
+        if (p > 0.0 && p * p > within * within * m2) return true;
         const double exact = std::hypot(sx, sy);
         return !beyond_antipodal_tolerance(sx / exact * nu + -sy / exact * nv);
     }
@@ -356,9 +378,11 @@ private:
     // slanted normal can land on the band's other near-side pixel.)
     bool on_near_side(int r, int c, double n1u, double n1v, double z1) const {
         const double dom = std::max(std::abs(n1u), std::abs(n1v));
+        // (k n1u) / dom for k = 1, 2: doubling is exact, so (2 n1u) / dom = 2 (n1u / dom).
+        const double step_u = n1u / dom, step_v = n1v / dom;
         for (int k = 1; k <= 2; ++k) {
-            const int u = round_to_int(c + k * n1u / dom);
-            const int v = round_to_int(r + k * n1v / dom);
+            const int u = round_to_int(c + k * step_u);
+            const int v = round_to_int(r + k * step_v);
             if (u < 0 || v < 0 || u >= cols_ || v >= rows_) return false;
             const double z_out = depth_.at(v, u);
             if (valid_depth(z_out) && z_out - z1 > config_.flatness_tolerance_m) return true;

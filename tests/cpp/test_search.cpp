@@ -1,10 +1,15 @@
 #include "graspfind/search.hpp"
 
+#include "graspfind/gradient.hpp"
+#include "graspfind/objects.hpp"
+
 #include "scenes.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <limits>
 
 using namespace graspfind;
@@ -184,5 +189,43 @@ TEST(FindCandidates, TinyDepthsWithACameraStayInsideTheImage) {
     for (float& z : s.depth) z *= 1e-30f;
     for (const Candidate& c : find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s), Config{})) {
         EXPECT_LE(c.width_px, std::hypot(s.rows, s.cols));
+    }
+}
+
+TEST(SearchPairs, ReadsEdgesInAnyOrderAndRejectsIndicesOutsideTheImage) {
+    const Scene s = one_box();
+    const DepthView depth = s.depth_view();  // ObjectRegions keeps references to the views
+    const RgbView rgb = s.rgb_view();
+    const Config config;
+    std::vector<int> edges;
+    find_edges(depth, static_cast<float>(config.edge_threshold), edges);
+    const SupportPlane support = support_plane_for(depth, rgb, std::nullopt, config);
+    const auto search = [&](const std::vector<int>& from) {
+        GradientTiles gradient;
+        gradient.reset(depth);
+        ObjectRegions objects;
+        objects.reset(depth, rgb, config, support);
+        return search_pairs(depth, from, gradient, objects, std::nullopt, config, support);
+    };
+    const auto by_contacts = [](std::vector<Candidate> c) {
+        std::sort(c.begin(), c.end(), [](const Candidate& a, const Candidate& b) {
+            return std::make_tuple(a.p1.y(), a.p1.x(), a.p2.y(), a.p2.x()) <
+                   std::make_tuple(b.p1.y(), b.p1.x(), b.p2.y(), b.p2.x());
+        });
+        return c;
+    };
+    const auto in_order = by_contacts(search(edges));
+    ASSERT_GT(in_order.size(), 20u);
+    std::vector<int> reversed(edges.rbegin(), edges.rend());
+    const auto out_of_order = by_contacts(search(reversed));
+    ASSERT_EQ(out_of_order.size(), in_order.size());
+    for (std::size_t i = 0; i < in_order.size(); ++i) {
+        EXPECT_EQ(out_of_order[i].p1, in_order[i].p1) << i;
+        EXPECT_EQ(out_of_order[i].p2, in_order[i].p2) << i;
+    }
+    for (const int bad : {-1, s.rows * s.cols}) {
+        std::vector<int> with_bad = edges;
+        with_bad.push_back(bad);
+        EXPECT_THROW(search(with_bad), std::invalid_argument) << bad;
     }
 }

@@ -34,7 +34,8 @@ struct Workspace;  // pipeline.hpp
 //! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
 double grasp_angle(double du, double dv);
 
-// The search from the edge pixels (find_edges, raster order) on the gradient and the object
+// The search from the edge pixels (find_edges' list: raster order is fastest, any order is read;
+// an index outside the image is an std::invalid_argument) on the gradient and the object
 // regions, both computed where read (the pipeline's path). With a camera
 // and a found supporting plane (support_for_search), only surfaces within max_surface_slope of
 // that plane are grasped across (top faces; not the side faces a tilted camera sees). No
