@@ -86,14 +86,14 @@ __attribute__((target("avx2"))) inline __m256d total_after(__m256d sums, __m256d
     return _mm256_permute4x64_pd(_mm256_add_pd(sums, x), 0xFF);
 }
 
-// round_to_int on four lanes: the same truncation and fraction, the correction added in double
-// (small integers: exact).
-__attribute__((target("avx2"))) inline __m128i round_to_int4(__m256d x) {
-    const __m256d truncated = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(x));
+// round_to_int on four lanes, as doubles (whole numbers, exact): the same truncation and
+// fraction, the correction added in double.
+__attribute__((target("avx2"))) inline __m256d round_to_int4(__m256d x) {
+    const __m256d truncated = _mm256_round_pd(x, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
     const __m256d fraction = _mm256_sub_pd(x, truncated), one = _mm256_set1_pd(1.0);
     const __m256d up = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(0.5), _CMP_GE_OQ), one);
     const __m256d down = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(-0.5), _CMP_LE_OQ), one);
-    return _mm256_cvttpd_epi32(_mm256_sub_pd(_mm256_add_pd(truncated, up), down));
+    return _mm256_sub_pd(_mm256_add_pd(truncated, up), down);
 }
 
 // Four steps at a time, with every step inside the image and float rows whose element offsets
@@ -104,7 +104,7 @@ __attribute__((target("avx2"))) inline __m128i round_to_int4(__m256d x) {
 // lane that leaves the surface decides as the scalar loop would.
 __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
     const auto* base = static_cast<const float*>(depth.data);
-    const __m128i row_floats = _mm_set1_epi32(static_cast<int>(depth.row_stride / 4));
+    const __m256d row_floats = _mm256_set1_pd(static_cast<double>(depth.row_stride / 4));
     const __m256d c = _mm256_set1_pd(w.c), r = _mm256_set1_pd(w.r);
     const __m256d su = _mm256_set1_pd(w.su), sv = _mm256_set1_pd(w.sv), step_px = _mm256_set1_pd(w.step_px);
     const __m256d last_step = _mm256_set1_pd(w.max_steps + 1), max_steps = _mm256_set1_pd(w.max_steps);
@@ -117,9 +117,10 @@ __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Wal
     for (int k0 = 1; k0 <= w.max_steps + 1; k0 += 4, k = _mm256_add_pd(k, _mm256_set1_pd(4.0))) {
         // No lane past the last step reads: those past it repeat it (the last step always ends the walk).
         const __m256d k_read = _mm256_min_pd(k, last_step);
-        const __m128i u = round_to_int4(_mm256_add_pd(c, _mm256_mul_pd(su, k_read)));
-        const __m128i v = round_to_int4(_mm256_add_pd(r, _mm256_mul_pd(sv, k_read)));
-        const __m128i offset = _mm_add_epi32(_mm_mullo_epi32(v, row_floats), u);
+        const __m256d u = round_to_int4(_mm256_add_pd(c, _mm256_mul_pd(su, k_read)));
+        const __m256d v = round_to_int4(_mm256_add_pd(r, _mm256_mul_pd(sv, k_read)));
+        // v row_floats + u in double is exact (under 2^31), and cheaper than an int multiply.
+        const __m128i offset = _mm256_cvttpd_epi32(_mm256_add_pd(_mm256_mul_pd(v, row_floats), u));
         const __m256d z = _mm256_cvtps_pd(_mm_i32gather_ps(base, offset, 4));
         const __m256d valid = valid_depth4(z);
         const __m256d s = _mm256_mul_pd(k, step_px);
@@ -155,8 +156,8 @@ __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Wal
         alignas(16) std::int32_t us[4], vs[4];
         _mm256_store_pd(zs, z);
         _mm256_store_pd(ps, predicted);
-        _mm_store_si128(reinterpret_cast<__m128i*>(us), u);
-        _mm_store_si128(reinterpret_cast<__m128i*>(vs), v);
+        _mm_store_si128(reinterpret_cast<__m128i*>(us), _mm256_cvttpd_epi32(u));
+        _mm_store_si128(reinterpret_cast<__m128i*>(vs), _mm256_cvttpd_epi32(v));
         const int step = k0 + lane;
         if (!valid_depth(zs[lane])) return false;
         if (std::abs(zs[lane] - ps[lane]) <= w.tolerance_m) return false;  // on past the maximum opening
