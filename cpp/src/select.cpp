@@ -1,6 +1,7 @@
 #include "graspfind/select.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -17,6 +18,11 @@ std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const s
     if (grasps_per_object < 0) {
         throw std::invalid_argument("grasps_per_object: must be non-negative, got " +
                                     std::to_string(grasps_per_object));
+    }
+    for (std::size_t i = 0; i < scores.size(); ++i) {
+        if (std::isnan(scores[i].score)) {  // no order: the ranking below would be arbitrary
+            throw std::invalid_argument("scores: score " + std::to_string(i) + " is NaN");
+        }
     }
     std::vector<std::size_t> ranked(candidates.size());
     std::iota(ranked.begin(), ranked.end(), std::size_t{0});

@@ -27,11 +27,23 @@ SpatialHash::SpatialHash(const std::vector<Eigen::Vector2d>& points, double radi
     for (std::size_t i = 0; i < keyed.size(); ++i) order_[i] = keyed[i].second;
     runs_.reserve(points.size());
     for (std::size_t k = 0; k < keyed.size();) {
-        const std::uint64_t cell = keyed[k].first;
         std::size_t end = k + 1;
-        while (end < keyed.size() && keyed[end].first == cell) ++end;
-        runs_.emplace(cell, Run{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(end)});
+        while (end < keyed.size() && keyed[end].first == keyed[k].first) ++end;
+        runs_.push_back(Run{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(end)});
         k = end;
+    }
+    std::size_t size = 2;
+    shift_ = 63;
+    while (size < 2 * runs_.size()) {
+        size *= 2;
+        --shift_;
+    }
+    slots_.assign(size, Slot{});
+    for (const Run& run : runs_) {
+        const std::uint64_t k = keyed[run.begin].first;
+        std::size_t i = slot_of(k);
+        while (slots_[i].run.end != 0) i = (i + 1) & (size - 1);
+        slots_[i] = Slot{k, run};
     }
 }
 

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 using namespace graspfind;
 
@@ -78,4 +81,30 @@ TEST(SelectBest, RejectsANonPositiveNBestNamingTheArgument) {
 
 TEST(SelectBest, RejectsScoresOfAnotherLength) {
     EXPECT_THROW(select_best({on_object(1, 0)}, {}, kSimilarity, 2, 6), std::invalid_argument);
+}
+
+TEST(SelectBest, RejectsANaNScoreNamingIt) {
+    std::vector<Candidate> candidates;
+    std::vector<Score> scores;
+    for (int i = 0; i < 40; ++i) {
+        candidates.push_back(on_object(1 + i % 3, 20.0 * i));
+        scores.push_back(scored(i % 5));
+    }
+    scores[17].score = std::nan("");
+    try {
+        select_best(candidates, scores, kSimilarity, 2, 6);
+        FAIL() << "no exception";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("score 17 is NaN"), std::string::npos) << e.what();
+    }
+}
+
+TEST(SelectBest, EqualScoresKeepTheCandidatesOrder) {
+    // Ten candidates far apart on one object, all scored 3: the first three in order.
+    std::vector<Candidate> candidates;
+    for (int i = 0; i < 10; ++i) candidates.push_back(on_object(1, 100.0 * i));
+    const std::vector<Score> scores(10, scored(3.0));
+    const auto best = select_best(candidates, scores, kSimilarity, 3, 3);
+    ASSERT_EQ(best.size(), 3u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(best[static_cast<std::size_t>(i)].center.x(), 100.0 * i);
 }

@@ -1,13 +1,13 @@
 // A uniform grid over 2-D points, hashed by cell, for fixed-radius neighbour queries in
 // roughly linear total time (as KISS-ICP's voxel hash, in 2-D). Points are sorted by cell once;
-// each occupied cell maps to its run of point indices.
+// each occupied cell maps to its run of point indices, in an open-addressing table (linear
+// probing, at most half full: no allocation per cell).
 #pragma once
 
 #include <Eigen/Core>
 
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace graspfind {
@@ -26,9 +26,9 @@ public:
         const Cell home = cells_[i];
         for (std::int64_t dy = -1; dy <= 1; ++dy) {
             for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                const auto it = runs_.find(key({home.x + dx, home.y + dy}));
-                if (it == runs_.end()) continue;
-                for (std::uint32_t k = it->second.begin; k < it->second.end; ++k) visit(order_[k]);
+                const Run* run = find(key({home.x + dx, home.y + dy}));
+                if (run == nullptr) continue;
+                for (std::uint32_t k = run->begin; k < run->end; ++k) visit(order_[k]);
             }
         }
     }
@@ -46,12 +46,11 @@ public:
     template <typename Visit>
     void for_each_cell_pair(Visit&& visit) const {
         static constexpr std::int64_t kAfter[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-        for (const auto& [key, members] : runs_) {
+        for (const Run& members : runs_) {
             visit(members, members);
             const Cell home = cells_[order_[members.begin]];
             for (const auto& [dx, dy] : kAfter) {
-                const auto it = runs_.find(this->key({home.x + dx, home.y + dy}));
-                if (it != runs_.end()) visit(members, it->second);
+                if (const Run* run = find(key({home.x + dx, home.y + dy}))) visit(members, *run);
             }
         }
     }
@@ -69,9 +68,25 @@ private:
         return (static_cast<std::uint64_t>(cell.x) << 32) ^ (static_cast<std::uint64_t>(cell.y) & 0xffffffffu);
     }
 
+    struct Slot {
+        std::uint64_t key = 0;
+        Run run{0, 0};  //!< end 0: an empty slot (an occupied cell's run is never empty)
+    };
+    std::size_t slot_of(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15u) >> shift_); }
+    //! The run of the cell with key k, or null where no point lies.
+    const Run* find(std::uint64_t k) const {
+        for (std::size_t i = slot_of(k);; i = (i + 1) & (slots_.size() - 1)) {
+            const Slot& slot = slots_[i];
+            if (slot.run.end == 0) return nullptr;
+            if (slot.key == k) return &slot.run;
+        }
+    }
+
     std::vector<Cell> cells_;         //!< the cell of each point
     std::vector<std::size_t> order_;  //!< point indices sorted by cell
-    std::unordered_map<std::uint64_t, Run> runs_;
+    std::vector<Run> runs_;           //!< each occupied cell's run, in key order
+    std::vector<Slot> slots_;         //!< the table: a power of two, at least twice the cells
+    int shift_ = 63;                  //!< 64 - log2(slots_.size())
 };
 
 }  // namespace graspfind
