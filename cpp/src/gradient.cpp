@@ -385,6 +385,70 @@ void edges_contiguous(const DepthView& depth, float threshold, std::vector<int>&
     }
 }
 
+// GradientTiles::ExponentRange of gx and gy over rows [r0, r1) x columns [c0, c1).
+GradientTiles::ExponentRange exponent_range_scalar(const Gradient& g, int r0, int r1, int c0, int c1) {
+    GradientTiles::ExponentRange range;
+    for (int r = r0; r < r1; ++r) {
+        for (const float* row : {g.gx.ptr<float>(r), g.gy.ptr<float>(r)}) {
+            for (int c = c0; c < c1; ++c) {
+                std::uint32_t bits;
+                std::memcpy(&bits, row + c, sizeof bits);
+                const std::uint32_t e = bits & 0x7F800000u;
+                if ((bits & 0x7FFFFFFFu) == 0) continue;  // +-0
+                if (e == 0 || e == 0x7F800000u) range.unusual = true;
+                if (e == 0) continue;
+                range.largest = std::max(range.largest, e);
+                range.smallest = std::min(range.smallest, e);
+            }
+        }
+    }
+    return range;
+}
+
+#ifdef GRASPFIND_AVX2
+// The same, sixteen columns (a whole tile's width) at a time.
+__attribute__((target("avx2"))) GradientTiles::ExponentRange exponent_range_16_avx2(const Gradient& g, int r0, int r1,
+                                                                                    int c0) {
+    const __m256i exponent = _mm256_set1_epi32(0x7F800000), magnitude = _mm256_set1_epi32(0x7FFFFFFF);
+    const __m256i zero = _mm256_setzero_si256();
+    __m256i largest = zero, smallest = _mm256_set1_epi32(-1), unusual = zero;
+    for (int r = r0; r < r1; ++r) {
+        for (const float* row : {g.gx.ptr<float>(r) + c0, g.gy.ptr<float>(r) + c0}) {
+            for (int half = 0; half < 2; ++half) {
+                const __m256i bits = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + 8 * half));
+                const __m256i e = _mm256_and_si256(bits, exponent);
+                const __m256i nonzero = _mm256_xor_si256(_mm256_cmpeq_epi32(_mm256_and_si256(bits, magnitude), zero),
+                                                         _mm256_set1_epi32(-1));
+                const __m256i e_zero = _mm256_cmpeq_epi32(e, zero);
+                unusual = _mm256_or_si256(
+                    unusual, _mm256_and_si256(nonzero, _mm256_or_si256(e_zero, _mm256_cmpeq_epi32(e, exponent))));
+                largest = _mm256_max_epu32(largest, e);  // a zero's e is 0: no bound
+                // Zeros and subnormals (e = 0) give no lower bound: all ones instead.
+                smallest = _mm256_min_epu32(smallest, _mm256_or_si256(e, e_zero));
+            }
+        }
+    }
+    alignas(32) std::uint32_t hi[8], lo[8], odd[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(hi), largest);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lo), smallest);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(odd), unusual);
+    GradientTiles::ExponentRange range;
+    for (int i = 0; i < 8; ++i) {
+        range.largest = std::max(range.largest, hi[i]);
+        range.smallest = std::min(range.smallest, lo[i]);
+        range.unusual = range.unusual || odd[i] != 0;
+    }
+    return range;
+}
+#endif
+
+GradientTiles::ExponentRange exponent_range_of(const Gradient& g, int r0, int r1, int c0, int c1) {
+#ifdef GRASPFIND_AVX2
+    if (c1 - c0 == GradientTiles::kTileCols && avx2_enabled()) return exponent_range_16_avx2(g, r0, r1, c0);
+#endif
+    return exponent_range_scalar(g, r0, r1, c0, c1);
+}
+
 }  // namespace
 
 void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) {
@@ -412,13 +476,17 @@ void GradientTiles::reset(const DepthView& depth) {
     const int tile_rows = (depth.rows + kTileRows - 1) / kTileRows;
     tile_cols_ = (depth.cols + kTileCols - 1) / kTileCols;
     done_.assign(static_cast<std::size_t>(tile_rows) * static_cast<std::size_t>(tile_cols_), 0);
+    exponents_.resize(done_.size());
 }
 
 void GradientTiles::compute_tile(int tile_row, int tile_col) {
-    gradient_window(depth_, planes_, tile_row * kTileRows, std::min((tile_row + 1) * kTileRows, depth_.rows),
-                    tile_col * kTileCols, std::min((tile_col + 1) * kTileCols, depth_.cols));
-    done_[static_cast<std::size_t>(tile_row) * static_cast<std::size_t>(tile_cols_) +
-          static_cast<std::size_t>(tile_col)] = 1;
+    const int r0 = tile_row * kTileRows, r1 = std::min(r0 + kTileRows, depth_.rows);
+    const int c0 = tile_col * kTileCols, c1 = std::min(c0 + kTileCols, depth_.cols);
+    gradient_window(depth_, planes_, r0, r1, c0, c1);
+    const std::size_t tile =
+        static_cast<std::size_t>(tile_row) * static_cast<std::size_t>(tile_cols_) + static_cast<std::size_t>(tile_col);
+    exponents_[tile] = exponent_range_of(planes_, r0, r1, c0, c1);
+    done_[tile] = 1;
 }
 
 Gradient depth_gradient(const DepthView& depth, bool with_direction) {

@@ -59,44 +59,25 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
     }
 }
 
-// The largest of eight signed ints, and the smallest of eight unsigned ones, in lane 0.
-__attribute__((target("avx2"))) inline __m128i max_of_lanes(__m256i x) {
-    __m128i m = _mm_max_epi32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
-    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0x4E));
-    return _mm_max_epi32(m, _mm_shuffle_epi32(m, 0xB1));
-}
-__attribute__((target("avx2"))) inline __m128i min_of_lanes_unsigned(__m256i x) {
-    __m128i m = _mm_min_epu32(_mm256_castsi256_si128(x), _mm256_extracti128_si256(x, 1));
-    m = _mm_min_epu32(m, _mm_shuffle_epi32(m, 0x4E));
-    return _mm_min_epu32(m, _mm_shuffle_epi32(m, 0xB1));
+// Whether add_agreeing_5x5_unordered_avx2 may sum a window whose tiles' values span `range`: none
+// subnormal, infinite or NaN, and the nonzero ones within 2^24 of each other in exponent.
+inline bool sums_in_any_order(const GradientTiles::ExponentRange& range) {
+    return !range.unusual && (range.smallest == 0xFFFFFFFFu || range.largest - range.smallest <= (24u << 23));
 }
 
 // The same sums in whatever order the lanes take, where that order cannot matter: where every
 // partial sum is exact. Each term is a float, a multiple of 2^-23 of its leading power of two;
 // with every nonzero float in the window within 2^24 of the others in exponent, all are
 // multiples of the smallest one's quantum, and 25 of them sum, in any grouping, to under 2^53
-// such quanta. So the lanes give the ordered loop's bits. False, having summed nothing, where
-// the window's floats spread wider or one is subnormal: the caller sums in order.
-__attribute__((target("avx2"))) bool add_agreeing_5x5_unordered_avx2(const Gradient& g, int y0, int x0, double gx0,
+// such quanta. So the lanes give the ordered loop's bits. Only where sums_in_any_order says so.
+__attribute__((target("avx2"))) void add_agreeing_5x5_unordered_avx2(const Gradient& g, int y0, int x0, double gx0,
                                                                      double gy0, double& sx, double& sy) {
     const __m256d ex = _mm256_set1_pd(gx0), ey = _mm256_set1_pd(gy0), zero = _mm256_setzero_pd();
     const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
-    const __m256i exponent = _mm256_set1_epi32(0x7F800000), magnitude = _mm256_set1_epi32(0x7FFFFFFF);
-    const __m256i one = _mm256_set1_epi32(1), izero = _mm256_setzero_si256();
     __m256d sum_x = zero, sum_y = zero;
-    __m256i most = izero, least = _mm256_set1_epi32(-1), subnormal = izero;
     for (int y = y0; y < y0 + 5; ++y) {
         const __m256 row_x = _mm256_maskload_ps(g.gx.ptr<float>(y) + x0, five);
         const __m256 row_y = _mm256_maskload_ps(g.gy.ptr<float>(y) + x0, five);
-        for (const __m256 row : {row_x, row_y}) {
-            const __m256i bits = _mm256_castps_si256(row);
-            const __m256i e = _mm256_and_si256(bits, exponent);
-            most = _mm256_max_epi32(most, e);
-            least = _mm256_min_epu32(least, _mm256_sub_epi32(e, one));  // a zero's e - 1 wraps: no bound
-            subnormal = _mm256_or_si256(
-                subnormal, _mm256_andnot_si256(_mm256_cmpeq_epi32(_mm256_and_si256(bits, magnitude), izero),
-                                               _mm256_cmpeq_epi32(e, izero)));
-        }
         for (int half = 0; half < 2; ++half) {
             const __m256d a =
                 _mm256_cvtps_pd(half == 0 ? _mm256_castps256_ps128(row_x) : _mm256_extractf128_ps(row_x, 1));
@@ -108,17 +89,11 @@ __attribute__((target("avx2"))) bool add_agreeing_5x5_unordered_avx2(const Gradi
             sum_y = _mm256_add_pd(sum_y, _mm256_and_pd(b, agree));
         }
     }
-    const std::int32_t e_max = _mm_cvtsi128_si32(max_of_lanes(most));
-    const auto e_min = static_cast<std::uint32_t>(_mm_cvtsi128_si32(min_of_lanes_unsigned(least)));
-    // Every e is a multiple of 2^23; e_min is the smallest nonzero one less 1 (2^32 - 1 if none).
-    if (!_mm256_testz_si256(subnormal, subnormal) || e_max == 0x7F800000) return false;
-    if (e_min != 0xFFFFFFFFu && static_cast<std::uint32_t>(e_max) - (e_min + 1) > (24u << 23)) return false;
     // (x0 + x1) + (x2 + x3), and the same of y: [x0 + x1, y0 + y1, x2 + x3, y2 + y3], halves added.
     const __m256d pairs = _mm256_hadd_pd(sum_x, sum_y);
     const __m128d sums = _mm_add_pd(_mm256_castpd256_pd128(pairs), _mm256_extractf128_pd(pairs, 1));
     sx = _mm_cvtsd_f64(sums);
     sy = _mm_cvtsd_f64(_mm_unpackhi_pd(sums, sums));
-    return true;
 }
 
 // The farthest valid depth (0 where none is) over the 5 x 5 window at (y0, x0) of a view with
@@ -237,8 +212,11 @@ private:
         gradient_.require(y0, y1, x0, x1);
 #ifdef GRASPFIND_AVX2
         if (y1 - y0 == 4 && x1 - x0 == 4 && avx2_enabled()) {
-            if (add_agreeing_5x5_unordered_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy)) return;
-            add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
+            if (sums_in_any_order(gradient_.exponent_range(y0, y1, x0, x1))) {
+                add_agreeing_5x5_unordered_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
+            } else {
+                add_agreeing_5x5_avx2(gradient_.planes(), y0, x0, gx0, gy0, sx, sy);
+            }
             return;
         }
 #endif

@@ -1,4 +1,5 @@
 #include "graspfind/gradient.hpp"
+#include "graspfind/simd.hpp"
 
 #include "scenes.hpp"
 
@@ -310,4 +311,49 @@ TEST(GradientTiles, AResetForgetsTheLastFramesTiles) {
     tiles.require(5, 5, 5, 5);
     EXPECT_FLOAT_EQ(tiles.planes().gx(5, 5), 0.0f);
     EXPECT_NEAR(tiles.planes().gy(5, 5), -0.02, 1e-7);
+}
+
+TEST(GradientTiles, ExponentRangeIsExactlyThatOfTheTilesAWindowTouches) {
+    // Depth over many binades with invalid readings: gradients that are zero, subnormal, normal
+    // and far apart in magnitude.
+    const int rows = 37, cols = 70;  // partial tiles at the right and bottom
+    for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+        const auto d = random_depth<float>(rows, cols, seed);
+        const DepthView view = view_of(d, rows, cols);
+        const Gradient slow = reference_gradient(view);
+        const auto expected = [&](int r0, int r1, int c0, int c1) {  // over the tiles, from the reference
+            GradientTiles::ExponentRange range;
+            const int k = GradientTiles::kTileRows, w = GradientTiles::kTileCols;
+            for (int r = r0 / k * k; r < std::min(rows, (r1 / k + 1) * k); ++r) {
+                for (int c = c0 / w * w; c < std::min(cols, (c1 / w + 1) * w); ++c) {
+                    for (const float value : {slow.gx(r, c), slow.gy(r, c)}) {
+                        if (value == 0.0f) continue;
+                        if (!std::isnormal(value)) range.unusual = true;
+                        if (std::fpclassify(value) == FP_SUBNORMAL) continue;
+                        std::uint32_t bits;
+                        std::memcpy(&bits, &value, sizeof bits);
+                        range.largest = std::max(range.largest, bits & 0x7F800000u);
+                        range.smallest = std::min(range.smallest, bits & 0x7F800000u);
+                    }
+                }
+            }
+            return range;
+        };
+        for (const bool avx2 : {true, false}) {
+            set_avx2_enabled(avx2);
+            GradientTiles tiles;
+            tiles.reset(view);
+            std::mt19937 rng(seed);
+            for (int i = 0; i < 60; ++i) {
+                const int r0 = static_cast<int>(rng() % (rows - 4)), c0 = static_cast<int>(rng() % (cols - 4));
+                tiles.require(r0, r0 + 4, c0, c0 + 4);
+                const GradientTiles::ExponentRange got = tiles.exponent_range(r0, r0 + 4, c0, c0 + 4);
+                const GradientTiles::ExponentRange want = expected(r0, r0 + 4, c0, c0 + 4);
+                EXPECT_EQ(got.largest, want.largest) << "seed " << seed << " window " << r0 << ", " << c0;
+                EXPECT_EQ(got.smallest, want.smallest) << "seed " << seed << " window " << r0 << ", " << c0;
+                EXPECT_EQ(got.unusual, want.unusual) << "seed " << seed << " window " << r0 << ", " << c0;
+            }
+            set_avx2_enabled(true);
+        }
+    }
 }

@@ -73,6 +73,32 @@ public:
     //! The planes gx and gy: only values inside required windows are meaningful.
     const Gradient& planes() const { return planes_; }
 
+    // The exponent fields (a float's bits & 0x7F800000) of the nonzero values of gx and gy over
+    // the tiles a required window touches: a superset of the window, kept as each tile is
+    // computed, so a reader can tell in a few compares how far the window's values spread in
+    // magnitude. `unusual`: some value there is subnormal, infinite or NaN.
+    struct ExponentRange {
+        std::uint32_t largest = 0;             //!< 0 where every value is zero
+        std::uint32_t smallest = 0xFFFFFFFFu;  //!< over the nonzero, non-subnormal values
+        bool unusual = false;
+        void add(const ExponentRange& other) {
+            largest = std::max(largest, other.largest);
+            smallest = std::min(smallest, other.smallest);
+            unusual = unusual || other.unusual;
+        }
+    };
+    //! Over the tiles the window rows [r0, r1] x columns [c0, c1] (inside the image, required) touches.
+    ExponentRange exponent_range(int r0, int r1, int c0, int c1) const {
+        ExponentRange range;
+        for (int tr = r0 / kTileRows; tr <= r1 / kTileRows; ++tr) {
+            for (int tc = c0 / kTileCols; tc <= c1 / kTileCols; ++tc) {
+                range.add(exponents_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
+                                     static_cast<std::size_t>(tc)]);
+            }
+        }
+        return range;
+    }
+
 private:
     void compute_tile(int tile_row, int tile_col);
 
@@ -80,6 +106,7 @@ private:
     Gradient planes_;
     int tile_cols_ = 0;  // tiles in a row of done_
     std::vector<std::uint8_t> done_;
+    std::vector<ExponentRange> exponents_;  // each computed tile's
 };
 
 //! Whether a depth reading is usable: finite and positive.
