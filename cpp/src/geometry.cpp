@@ -19,9 +19,10 @@ std::optional<Eigen::Vector3d> surface_normal(const DepthView& depth, const Came
     const auto left = point_at(depth, camera, u - reach, v), right = point_at(depth, camera, u + reach, v);
     const auto up = point_at(depth, camera, u, v - reach), down = point_at(depth, camera, u, v + reach);
     if (!left || !right || !up || !down) return std::nullopt;
-    Eigen::Vector3d n = (*right - *left).cross(*down - *up);
-    if (!(n.norm() > 0.0)) return std::nullopt;
-    return Eigen::Vector3d(n.normalized());
+    const Eigen::Vector3d n = (*right - *left).cross(*down - *up);
+    const double length = n.norm();  // n / length is n.normalized(), to the bit, with one root
+    if (!(length > 0.0)) return std::nullopt;
+    return Eigen::Vector3d(n / length);
 }
 
 std::optional<Eigen::Vector3d> ray_plane(const Camera& camera, const Eigen::Vector2d& pixel, const Eigen::Vector3d& n,
@@ -49,14 +50,16 @@ std::optional<Eigen::Vector2d> perpendicular_in_plane(const Camera& camera, cons
                                                       const Eigen::Vector3d& plane_normal) {
     if (!a || !b) return std::nullopt;
     const Eigen::Vector3d along = plane_normal.cross(*b - *a);  // in the plane, perpendicular to the edge
-    if (!(along.norm() > 0.0)) return std::nullopt;
+    const double along_length = along.norm();  // v / v.norm() is v.normalized(), to the bit, with one root
+    if (!(along_length > 0.0)) return std::nullopt;
     // A step of about one pixel's footprint, so the projection stays local.
-    const Eigen::Vector3d ahead = *a + along.normalized() * ((*b - *a).norm());
+    const Eigen::Vector3d ahead = *a + (along / along_length) * ((*b - *a).norm());
     if (!(ahead.z() > 0.0)) return std::nullopt;
-    Eigen::Vector2d d = project(camera, ahead) - p1;
-    if (!(d.norm() > 0.0)) return std::nullopt;
-    d.normalize();
-    return d.dot(inward) >= 0.0 ? d : Eigen::Vector2d(-d);
+    const Eigen::Vector2d d = project(camera, ahead) - p1;
+    const double d_length = d.norm();
+    if (!(d_length > 0.0)) return std::nullopt;
+    const Eigen::Vector2d unit = d / d_length;
+    return unit.dot(inward) >= 0.0 ? unit : Eigen::Vector2d(-unit);
 }
 
 }  // namespace graspfind

@@ -141,8 +141,11 @@ struct Plane {
 //! The unit direction from 3-D point a to b, where both exist and differ.
 std::optional<Eigen::Vector3d> direction_between(const std::optional<Eigen::Vector3d>& a,
                                                  const std::optional<Eigen::Vector3d>& b) {
-    if (!a || !b || !((*b - *a).norm() > 0.0)) return std::nullopt;
-    return Eigen::Vector3d((*b - *a).normalized());
+    if (!a || !b) return std::nullopt;
+    const Eigen::Vector3d d = *b - *a;
+    const double length = d.norm();  // d / length is d.normalized(), to the bit, with one root
+    if (!(length > 0.0)) return std::nullopt;
+    return Eigen::Vector3d(d / length);
 }
 
 // One run of the search over a frame: the inputs, the constants derived from them, and the
