@@ -105,9 +105,11 @@ __attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth,
         const __m256 z = _mm256_maskload_ps(depth.row<float>(y) + x0, five);
         farthest = _mm256_max_ps(farthest, _mm256_and_ps(z, valid_depth8(z)));
     }
-    alignas(32) float lanes[8];
-    _mm256_store_ps(lanes, farthest);
-    return static_cast<double>(*std::max_element(lanes, lanes + 8));
+    // The largest lane, in registers (max is exact: any order gives it).
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128(farthest), _mm256_extractf128_ps(farthest, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    m = _mm_max_ps(m, _mm_shuffle_ps(m, m, 0x55));
+    return static_cast<double>(_mm_cvtss_f32(m));
 }
 #endif
 
