@@ -2,17 +2,13 @@
 
 #include "cpu.hpp"
 
-#include <atomic>
-
 namespace graspfind {
 namespace {
 
-std::atomic<bool> enabled{true};
-
 bool processor_has_avx2() {
 #ifdef GRASPFIND_AVX2
-    static const bool yes = __builtin_cpu_supports("avx2");
-    return yes;
+    __builtin_cpu_init();  // a static initializer may run before libgcc's own
+    return __builtin_cpu_supports("avx2");
 #else
     return false;
 #endif
@@ -20,12 +16,10 @@ bool processor_has_avx2() {
 
 }  // namespace
 
-void set_avx2_enabled(bool on) {
-    enabled.store(on, std::memory_order_relaxed);
-}
+std::atomic<bool> detail::avx2_on{processor_has_avx2()};
 
-bool avx2_enabled() {
-    return processor_has_avx2() && enabled.load(std::memory_order_relaxed);
+void set_avx2_enabled(bool on) {
+    detail::avx2_on.store(on && processor_has_avx2(), std::memory_order_relaxed);
 }
 
 }  // namespace graspfind

@@ -3,10 +3,21 @@
 // check exactly that.
 #pragma once
 
+#include <atomic>
+
 namespace graspfind {
 
 void set_avx2_enabled(bool enabled);
+
+namespace detail {
+// Inline: the search asks about ten thousand times a frame. False until set at start-up (where
+// a kernel asks before then, its scalar path runs: the same bits).
+extern std::atomic<bool> avx2_on;
+}  // namespace detail
+
 //! Whether the AVX2 kernels run: the processor has AVX2 and they are not turned off.
-bool avx2_enabled();
+inline bool avx2_enabled() {
+    return detail::avx2_on.load(std::memory_order_relaxed);
+}
 
 }  // namespace graspfind
