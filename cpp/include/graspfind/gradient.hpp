@@ -62,10 +62,21 @@ public:
         r1 = std::min(r1, depth_.rows - 1);
         c1 = std::min(c1, depth_.cols - 1);
         if (r0 > r1 || c0 > c1) return;
-        for (int tr = r0 / kTileRows; tr <= r1 / kTileRows; ++tr) {
+        // The search's windows (at most kTileRows + 1 by kTileCols + 1) span at most 2 x 2 tiles:
+        // their four flags are read with no branch on how many tiles there are (repeats where
+        // one), which was a misprediction a call.
+        const int tr0 = r0 / kTileRows, tr1 = r1 / kTileRows, tc0 = c0 / kTileCols, tc1 = c1 / kTileCols;
+        if (tr1 - tr0 <= 1 && tc1 - tc0 <= 1) {
+            const std::uint8_t* top =
+                done_.data() + static_cast<std::size_t>(tr0) * static_cast<std::size_t>(tile_cols_);
+            const std::uint8_t* bottom =
+                done_.data() + static_cast<std::size_t>(tr1) * static_cast<std::size_t>(tile_cols_);
+            if ((top[tc0] & top[tc1] & bottom[tc0] & bottom[tc1]) != 0) return;
+        }
+        for (int tr = tr0; tr <= tr1; ++tr) {
             const std::uint8_t* done =
                 done_.data() + static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_);
-            for (int tc = c0 / kTileCols; tc <= c1 / kTileCols; ++tc) {
+            for (int tc = tc0; tc <= tc1; ++tc) {
                 if (!done[tc]) compute_tile(tr, tc);
             }
         }
@@ -84,17 +95,25 @@ public:
         void add(const ExponentRange& other) {
             largest = std::max(largest, other.largest);
             smallest = std::min(smallest, other.smallest);
-            unusual = unusual || other.unusual;
+            unusual = unusual | other.unusual;  // no branch
         }
     };
     //! Over the tiles the window rows [r0, r1] x columns [c0, c1] (inside the image, required) touches.
     ExponentRange exponent_range(int r0, int r1, int c0, int c1) const {
+        const int tr0 = r0 / kTileRows, tr1 = r1 / kTileRows, tc0 = c0 / kTileCols, tc1 = c1 / kTileCols;
+        const auto tile = [&](int tr, int tc) -> const ExponentRange& {
+            return exponents_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
+                              static_cast<std::size_t>(tc)];
+        };
         ExponentRange range;
-        for (int tr = r0 / kTileRows; tr <= r1 / kTileRows; ++tr) {
-            for (int tc = c0 / kTileCols; tc <= c1 / kTileCols; ++tc) {
-                range.add(exponents_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
-                                     static_cast<std::size_t>(tc)]);
+        if (tr1 - tr0 <= 1 && tc1 - tc0 <= 1) {  // as in require: 2 x 2 tiles, repeats where one
+            for (const ExponentRange* t : {&tile(tr0, tc0), &tile(tr0, tc1), &tile(tr1, tc0), &tile(tr1, tc1)}) {
+                range.add(*t);
             }
+            return range;
+        }
+        for (int tr = tr0; tr <= tr1; ++tr) {
+            for (int tc = tc0; tc <= tc1; ++tc) range.add(tile(tr, tc));
         }
         return range;
     }
