@@ -172,7 +172,7 @@ public:
           clearly_within_antipodal_(cos_antipodal_ + 1e-9 + 1e-12),
           contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {
         // find_edges' list as one bit a pixel, for edge_within_one.
-        edge_bits_.assign((static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_) + 63) / 64, 0);
+        edge_bits_.assign((static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_) + 63) / 64 + 1, 0);
         const long long pixels = static_cast<long long>(rows_) * cols_;
         for (const int edge : edges) {
             if (edge < 0 || edge >= pixels) {
@@ -321,13 +321,16 @@ private:
     // Whether the 3 x 3 window at the interior pixel (r, c) holds an edge pixel, one whose
     // gradient magnitude is at least the threshold: one of find_edges' list.
     bool edge_within_one(int r, int c) const {
+        std::uint64_t any = 0;  // the three bits of each row, or-ed without a branch a bit
         for (int y = r - 1; y <= r + 1; ++y) {
             const auto first = static_cast<std::size_t>(y * cols_ + c - 1);
-            for (std::size_t i = first; i < first + 3; ++i) {
-                if (edge_bits_[i / 64] >> (i % 64) & 1u) return true;
-            }
+            const std::size_t word = first / 64, shift = first % 64;
+            // Bits first..first + 2 may run into the next word (the bitmap has one spare at its end).
+            const std::uint64_t low = edge_bits_[word] >> shift;
+            const std::uint64_t high = shift > 61 ? edge_bits_[word + 1] << (64 - shift) : 0;
+            any |= (low | high) & 7u;
         }
-        return false;
+        return any != 0;
     }
 
     // The farthest valid depth within two pixels of (r, c), 0 where none is valid.
