@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <stdexcept>
-#include <utility>
 
 namespace graspfind {
 
@@ -19,32 +18,36 @@ SpatialHash::SpatialHash(const std::vector<Eigen::Vector2d>& points, double radi
         if (std::abs(cx) > 2e9 || std::abs(cy) > 2e9) throw std::invalid_argument("points: a centre is out of range");
         cells_.push_back({static_cast<std::int64_t>(cx), static_cast<std::int64_t>(cy)});
     }
-    // By cell, and within a cell by index (what a stable sort by cell gives), each key computed once.
-    std::vector<std::pair<std::uint64_t, std::size_t>> keyed(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i) keyed[i] = {key(cells_[i]), i};
-    std::sort(keyed.begin(), keyed.end());
-    order_.resize(points.size());
-    for (std::size_t i = 0; i < keyed.size(); ++i) order_[i] = keyed[i].second;
-    runs_.reserve(points.size());
-    for (std::size_t k = 0; k < keyed.size();) {
-        std::size_t end = k + 1;
-        while (end < keyed.size() && keyed[end].first == keyed[k].first) ++end;
-        runs_.push_back(Run{static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(end)});
-        k = end;
-    }
+    // A table for the most cells there can be, one a point, at most half full.
     std::size_t size = 2;
     shift_ = 63;
-    while (size < 2 * runs_.size()) {
+    while (size < 2 * points.size()) {
         size *= 2;
         --shift_;
     }
     slots_.assign(size, Slot{});
-    for (const Run& run : runs_) {
-        const std::uint64_t k = keyed[run.begin].first;
-        std::size_t i = slot_of(k);
-        while (slots_[i].run.end != 0) i = (i + 1) & (size - 1);
-        slots_[i] = Slot{k, run};
+    // Each point's cell, numbered in order of first appearance, and how many points each holds.
+    std::vector<std::uint32_t> cell_of(points.size());
+    runs_.reserve(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::uint64_t k = key(cells_[i]);
+        Slot& slot = slots_[probe(k)];
+        if (slot.cell == 0) {
+            runs_.push_back(Run{0, 0});
+            slot = Slot{k, static_cast<std::uint32_t>(runs_.size())};
+        }
+        cell_of[i] = slot.cell - 1;
+        ++runs_[cell_of[i]].end;  // a count until the runs are laid out
     }
+    // Runs laid end to end; the points dealt into them in index order.
+    std::uint32_t next = 0;
+    for (Run& run : runs_) {
+        const std::uint32_t count = run.end;
+        run = Run{next, next};
+        next += count;
+    }
+    order_.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) order_[runs_[cell_of[i]].end++] = i;
 }
 
 }  // namespace graspfind

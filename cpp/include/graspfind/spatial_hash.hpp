@@ -1,7 +1,8 @@
 // A uniform grid over 2-D points, hashed by cell, for fixed-radius neighbour queries in
-// roughly linear total time (as KISS-ICP's voxel hash, in 2-D). Points are sorted by cell once;
-// each occupied cell maps to its run of point indices, in an open-addressing table (linear
-// probing, at most half full: no allocation per cell).
+// roughly linear total time (as KISS-ICP's voxel hash, in 2-D). Points are grouped by cell once,
+// by counting (linear, and no comparison sort's unpredictable branches); each occupied cell maps
+// to its run of point indices through an open-addressing table (linear probing, at most half
+// full: no allocation per cell).
 #pragma once
 
 #include <Eigen/Core>
@@ -54,7 +55,8 @@ public:
             }
         }
     }
-    //! Point indices sorted by cell: a Run's positions index this.
+    //! Point indices grouped by cell (cells in order of their first point, points in index order
+    //! within a cell): a Run's positions index this.
     const std::vector<std::size_t>& order() const { return order_; }
 
     std::size_t occupied_cells() const { return runs_.size(); }
@@ -70,22 +72,25 @@ private:
 
     struct Slot {
         std::uint64_t key = 0;
-        Run run{0, 0};  //!< end 0: an empty slot (an occupied cell's run is never empty)
+        std::uint32_t cell = 0;  //!< 1 + the cell's index in runs_; 0: an empty slot
     };
     std::size_t slot_of(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15u) >> shift_); }
+    //! The slot of key k: its cell's, or the empty one where it would go.
+    std::size_t probe(std::uint64_t k) const {
+        std::size_t i = slot_of(k);
+        while (slots_[i].cell != 0 && slots_[i].key != k) i = (i + 1) & (slots_.size() - 1);
+        return i;
+    }
     //! The run of the cell with key k, or null where no point lies.
     const Run* find(std::uint64_t k) const {
-        for (std::size_t i = slot_of(k);; i = (i + 1) & (slots_.size() - 1)) {
-            const Slot& slot = slots_[i];
-            if (slot.run.end == 0) return nullptr;
-            if (slot.key == k) return &slot.run;
-        }
+        const Slot& slot = slots_[probe(k)];
+        return slot.cell == 0 ? nullptr : &runs_[slot.cell - 1];
     }
 
     std::vector<Cell> cells_;         //!< the cell of each point
-    std::vector<std::size_t> order_;  //!< point indices sorted by cell
-    std::vector<Run> runs_;           //!< each occupied cell's run, in key order
-    std::vector<Slot> slots_;         //!< the table: a power of two, at least twice the cells
+    std::vector<std::size_t> order_;  //!< point indices grouped by cell
+    std::vector<Run> runs_;           //!< each occupied cell's run
+    std::vector<Slot> slots_;         //!< the table: a power of two, at least twice the points
     int shift_ = 63;                  //!< 64 - log2(slots_.size())
 };
 
