@@ -427,12 +427,17 @@ private:
     // The regions that hold candidates become objects 1, 2, ... in raster order of their first
     // pixel (the order of label_objects' scan), whatever order the search met them in.
     void number_objects(std::vector<Candidate>& candidates) const {
+        if (candidates.empty()) return;
+        // The distinct regions, by marking (a few, each held by many candidates: no sort of all).
+        int most = 0;
+        for (const Candidate& c : candidates) most = std::max(most, c.object_id);
+        std::vector<int> number(static_cast<std::size_t>(most) + 1, 0);
         std::vector<int> regions;
-        for (const Candidate& c : candidates) regions.push_back(c.object_id);
-        std::sort(regions.begin(), regions.end());
-        regions.erase(std::unique(regions.begin(), regions.end()), regions.end());
-        if (regions.empty()) return;
-        std::vector<int> number(static_cast<std::size_t>(regions.back()) + 1, 0);
+        for (const Candidate& c : candidates) {
+            int& seen = number[static_cast<std::size_t>(c.object_id)];
+            if (seen == 0) regions.push_back(c.object_id);
+            seen = 1;
+        }
         std::sort(regions.begin(), regions.end(),
                   [&](int a, int b) { return objects_.first_pixel(a) < objects_.first_pixel(b); });
         for (std::size_t k = 0; k < regions.size(); ++k)
