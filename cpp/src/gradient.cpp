@@ -310,17 +310,11 @@ struct Lanes<float> {
     __attribute__((target("avx2"))) static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
     __attribute__((target("avx2"))) static V add(V a, V b) { return _mm256_add_ps(a, b); }
     __attribute__((target("avx2"))) static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
-    __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
-        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_NLT_UQ)));
-    }
-    __attribute__((target("avx2"))) static unsigned at_least(V a, V b) {
-        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_GE_OQ)));
-    }
+    __attribute__((target("avx2"))) static V both(V a, V b) { return _mm256_and_ps(a, b); }
+    __attribute__((target("avx2"))) static V not_below(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_NLT_UQ); }
+    __attribute__((target("avx2"))) static V at_least(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_GE_OQ); }
     __attribute__((target("avx2"))) static V valid(V z) { return valid_depth8(z); }
-    __attribute__((target("avx2"))) static unsigned all_valid(V a, V b, V c, V d, V e) {
-        return static_cast<unsigned>(_mm256_movemask_ps(_mm256_and_ps(
-            _mm256_and_ps(_mm256_and_ps(valid(a), valid(b)), _mm256_and_ps(valid(c), valid(d))), valid(e))));
-    }
+    __attribute__((target("avx2"))) static unsigned bits(V m) { return static_cast<unsigned>(_mm256_movemask_ps(m)); }
 };
 template <>
 struct Lanes<double> {
@@ -331,17 +325,11 @@ struct Lanes<double> {
     __attribute__((target("avx2"))) static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
     __attribute__((target("avx2"))) static V add(V a, V b) { return _mm256_add_pd(a, b); }
     __attribute__((target("avx2"))) static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
-    __attribute__((target("avx2"))) static unsigned not_below(V a, V b) {
-        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_NLT_UQ)));
-    }
-    __attribute__((target("avx2"))) static unsigned at_least(V a, V b) {
-        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_GE_OQ)));
-    }
+    __attribute__((target("avx2"))) static V both(V a, V b) { return _mm256_and_pd(a, b); }
+    __attribute__((target("avx2"))) static V not_below(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_NLT_UQ); }
+    __attribute__((target("avx2"))) static V at_least(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
     __attribute__((target("avx2"))) static V valid(V z) { return valid_depth4(z); }
-    __attribute__((target("avx2"))) static unsigned all_valid(V a, V b, V c, V d, V e) {
-        return static_cast<unsigned>(_mm256_movemask_pd(_mm256_and_pd(
-            _mm256_and_pd(_mm256_and_pd(valid(a), valid(b)), _mm256_and_pd(valid(c), valid(d))), valid(e))));
-    }
+    __attribute__((target("avx2"))) static unsigned bits(V m) { return static_cast<unsigned>(_mm256_movemask_pd(m)); }
 };
 
 // A register of pixels at a time, edges_in_row_scalar's arithmetic and bounds in T; a lane
@@ -358,9 +346,12 @@ __attribute__((target("avx2"))) int edges_in_row_avx2(const T* above, const T* r
         const typename L::V up = L::load(above + c), down = L::load(below + c);
         const typename L::V a = L::sub(right, left), b = L::sub(up, down);
         const typename L::V q = L::add(L::mul(a, a), L::mul(b, b));
-        unsigned lanes = L::not_below(q, maybe);
+        unsigned lanes = L::bits(L::not_below(q, maybe));
         if (lanes == 0) continue;
-        const unsigned sure = L::at_least(q, certain) & L::all_valid(left, right, up, down, L::load(row + c));
+        const typename L::V stencil_valid =
+            L::both(L::both(L::both(L::valid(left), L::valid(right)), L::both(L::valid(up), L::valid(down))),
+                    L::valid(L::load(row + c)));
+        const unsigned sure = L::bits(L::both(L::at_least(q, certain), stencil_valid));
         for (; lanes != 0; lanes &= lanes - 1) {
             const int lane = __builtin_ctz(lanes);
             const int x = c + lane;
