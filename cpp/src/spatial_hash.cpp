@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace graspfind {
 
@@ -18,36 +19,48 @@ SpatialHash::SpatialHash(const std::vector<Eigen::Vector2d>& points, double radi
         if (std::abs(cx) > 2e9 || std::abs(cy) > 2e9) throw std::invalid_argument("points: a centre is out of range");
         cells_.push_back({static_cast<std::int64_t>(cx), static_cast<std::int64_t>(cy)});
     }
-    // A table for the most cells there can be, one a point, at most half full.
-    std::size_t size = 2;
-    shift_ = 63;
-    while (size < 2 * points.size()) {
-        size *= 2;
-        --shift_;
-    }
-    slots_.assign(size, Slot{});
-    // Each point's cell, numbered in order of first appearance, and how many points each holds.
-    std::vector<std::uint32_t> cell_of(points.size());
-    runs_.reserve(points.size());
+    // The table grows as cells appear, kept at most half full: sized by the cells, not the
+    // points, so that a million points in a few thousand cells probe a table that stays in cache.
+    slots_.assign(64, Slot{});
+    shift_ = 64 - 6;
+    std::vector<std::uint64_t> cell_keys;
+    std::vector<std::uint32_t> count, cell_of(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {
         const std::uint64_t k = key(cells_[i]);
-        Slot& slot = slots_[probe(k)];
-        if (slot.cell == 0) {
-            runs_.push_back(Run{0, 0});
-            slot = Slot{k, static_cast<std::uint32_t>(runs_.size())};
+        std::size_t at = probe(k);
+        if (slots_[at].cell == 0) {
+            if (2 * (cell_keys.size() + 1) > slots_.size()) {
+                slots_.assign(2 * slots_.size(), Slot{});
+                --shift_;
+                for (std::uint32_t cell = 0; cell < cell_keys.size(); ++cell) {
+                    slots_[probe(cell_keys[cell])] = Slot{cell_keys[cell], cell + 1};
+                }
+                at = probe(k);
+            }
+            cell_keys.push_back(k);
+            count.push_back(0);
+            slots_[at] = Slot{k, static_cast<std::uint32_t>(cell_keys.size())};
         }
-        cell_of[i] = slot.cell - 1;
-        ++runs_[cell_of[i]].end;  // a count until the runs are laid out
+        cell_of[i] = slots_[at].cell - 1;
+        ++count[cell_of[i]];
     }
-    // Runs laid end to end; the points dealt into them in index order.
+    // The cells in key order (a sort of the few cells, not of the points: neighbouring cells'
+    // runs then lie near each other), laid end to end; the points dealt into them in index order.
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> by_key(count.size());
+    for (std::uint32_t cell = 0; cell < count.size(); ++cell) by_key[cell] = {cell_keys[cell], cell};
+    std::sort(by_key.begin(), by_key.end());
+    std::vector<std::uint32_t> rank(count.size());
+    runs_.resize(count.size());
     std::uint32_t next = 0;
-    for (Run& run : runs_) {
-        const std::uint32_t count = run.end;
-        run = Run{next, next};
-        next += count;
+    for (std::uint32_t position = 0; position < by_key.size(); ++position) {
+        const std::uint32_t cell = by_key[position].second;
+        rank[cell] = position;
+        runs_[position] = Run{next, next};
+        next += count[cell];
+        slots_[probe(cell_keys[cell])].cell = position + 1;
     }
     order_.resize(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i) order_[runs_[cell_of[i]].end++] = i;
+    for (std::size_t i = 0; i < points.size(); ++i) order_[runs_[rank[cell_of[i]]].end++] = i;
 }
 
 }  // namespace graspfind

@@ -1,8 +1,9 @@
 // A uniform grid over 2-D points, hashed by cell, for fixed-radius neighbour queries in
 // roughly linear total time (as KISS-ICP's voxel hash, in 2-D). Points are grouped by cell once,
-// by counting (linear, and no comparison sort's unpredictable branches); each occupied cell maps
-// to its run of point indices through an open-addressing table (linear probing, at most half
-// full: no allocation per cell).
+// by counting (linear; only the occupied cells are sorted, by key, not the points, whose
+// compares were a comparison sort's unpredictable branches); each occupied cell maps to its run
+// of point indices through an open-addressing table (linear probing, at most half full: no
+// allocation per cell).
 #pragma once
 
 #include <Eigen/Core>
@@ -55,8 +56,7 @@ public:
             }
         }
     }
-    //! Point indices grouped by cell (cells in order of their first point, points in index order
-    //! within a cell): a Run's positions index this.
+    //! Point indices sorted by cell (by key), and within a cell by index: a Run's positions index this.
     const std::vector<std::size_t>& order() const { return order_; }
 
     std::size_t occupied_cells() const { return runs_.size(); }
@@ -88,9 +88,9 @@ private:
     }
 
     std::vector<Cell> cells_;         //!< the cell of each point
-    std::vector<std::size_t> order_;  //!< point indices grouped by cell
-    std::vector<Run> runs_;           //!< each occupied cell's run
-    std::vector<Slot> slots_;         //!< the table: a power of two, at least twice the points
+    std::vector<std::size_t> order_;  //!< point indices sorted by cell
+    std::vector<Run> runs_;           //!< each occupied cell's run, in key order
+    std::vector<Slot> slots_;         //!< the table: a power of two, at least twice the cells
     int shift_ = 63;                  //!< 64 - log2(slots_.size())
 };
 
