@@ -102,6 +102,7 @@ __attribute__((target("avx2"))) inline __m256d round_to_int4(__m256d x) {
 // running sums of the steps before it in the block, each in the scalar order. Each lane then does
 // the scalar arithmetic, operation for operation (no FMA: AVX2 alone fuses nothing), and the first
 // lane that leaves the surface decides as the scalar loop would.
+template <bool kAlongU>
 __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
     const auto* base = static_cast<const float*>(depth.data);
     const __m256d row_floats = _mm256_set1_pd(static_cast<double>(depth.row_stride / 4));
@@ -117,8 +118,11 @@ __attribute__((target("avx2"))) bool walk_avx2(const DepthView& depth, const Wal
     for (int k0 = 1; k0 <= w.max_steps + 1; k0 += 4, k = _mm256_add_pd(k, _mm256_set1_pd(4.0))) {
         // No lane past the last step reads: those past it repeat it (the last step always ends the walk).
         const __m256d k_read = _mm256_min_pd(k, last_step);
-        const __m256d u = round_to_int4(_mm256_add_pd(c, _mm256_mul_pd(su, k_read)));
-        const __m256d v = round_to_int4(_mm256_add_pd(r, _mm256_mul_pd(sv, k_read)));
+        // The dominant axis (kAlongU: u) moves by exactly +-1 a step: a whole number, no rounding.
+        const __m256d u_at = _mm256_add_pd(c, _mm256_mul_pd(su, k_read));
+        const __m256d v_at = _mm256_add_pd(r, _mm256_mul_pd(sv, k_read));
+        const __m256d u = kAlongU ? u_at : round_to_int4(u_at);
+        const __m256d v = kAlongU ? round_to_int4(v_at) : v_at;
         // v row_floats + u in double is exact (under 2^31), and cheaper than an int multiply.
         const __m128i offset = _mm256_cvttpd_epi32(_mm256_add_pd(_mm256_mul_pd(v, row_floats), u));
         const __m256d z = _mm256_cvtps_pd(_mm_i32gather_ps(base, offset, 4));
@@ -188,7 +192,9 @@ bool walk_until_fall(const DepthView& depth, const Walk& walk, Fall& fell) {
     // The gather takes int offsets, in floats, from the data pointer.
     const bool int_offsets = std::abs(static_cast<double>(depth.row_stride) / 4.0 * rows) + cols <
                              static_cast<double>(std::numeric_limits<std::int32_t>::max());
-    if (float_rows && all_inside && int_offsets && avx2_enabled()) return walk_avx2(depth, walk, fell);
+    if (float_rows && all_inside && int_offsets && avx2_enabled()) {
+        return std::abs(walk.su) == 1.0 ? walk_avx2<true>(depth, walk, fell) : walk_avx2<false>(depth, walk, fell);
+    }
 #endif
     if (float_rows) {
         return walk_scalar(walk, rows, cols, all_inside, fell,
