@@ -69,9 +69,10 @@ bool walk_scalar(const Walk& w, int rows, int cols, bool all_inside, Fall& fell,
 }
 
 #ifdef GRASPFIND_AVX2
-// Lane i + 1..3 of x, in order, added to the running total t: the exclusive prefix sums
-// [t, t + x0, (t + x0) + x1, ((t + x0) + x1) + x2], each rounded as the scalar loop's `+=` rounds it
-// (a lane adds +0.0, exactly, where it must not add yet). Its last lane plus x3 is the next total.
+// The running total t (in every lane) and x's lanes added to it in order, each lane holding the
+// sum of those before it: [t, t + x0, (t + x0) + x1, ((t + x0) + x1) + x2], each rounded as the
+// scalar loop's `+=` rounds it (a lane adds an exact +0.0 where it must not add yet). Its last
+// lane plus x3 is the next total (total_after).
 __attribute__((target("avx2"))) inline __m256d running_sums(__m256d t, __m256d x) {
     const __m256d from_1 = _mm256_castsi256_pd(_mm256_setr_epi64x(0, -1, -1, -1));
     const __m256d from_2 = _mm256_castsi256_pd(_mm256_setr_epi64x(0, 0, -1, -1));
@@ -86,8 +87,8 @@ __attribute__((target("avx2"))) inline __m256d total_after(__m256d sums, __m256d
     return _mm256_permute4x64_pd(_mm256_add_pd(sums, x), 0xFF);
 }
 
-// round_to_int on four lanes, as doubles (whole numbers, exact): the same truncation and
-// fraction, the correction added in double.
+// round_to_int on four lanes, as doubles (whole numbers, exact): the same truncation (rounding
+// toward zero is the int cast's, below 2^31) and fraction, the correction added in double.
 __attribute__((target("avx2"))) inline __m256d round_to_int4(__m256d x) {
     const __m256d truncated = _mm256_round_pd(x, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
     const __m256d fraction = _mm256_sub_pd(x, truncated), one = _mm256_set1_pd(1.0);
