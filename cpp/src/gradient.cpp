@@ -15,10 +15,15 @@ namespace {
 // The reference arithmetic, one pixel: the stencil in double, hypot in double, each result
 // rounded once to float. Every path below gives exactly these floats.
 // `mag` may be null: planes without a magnitude (GradientTiles) skip the hypot.
+//! Whether the five depths a pixel's stencil reads are all valid (NaN fails every comparison,
+//! so valid_depth rejects it with 0, inf and negatives).
+inline bool stencil_valid(double left, double right, double up, double down, double centre) {
+    return valid_depth(left) && valid_depth(right) && valid_depth(up) && valid_depth(down) && valid_depth(centre);
+}
+
 inline void reference_pixel(double left, double right, double up, double down, double centre, float& gx, float& gy,
                             float* mag) {
-    // NaN fails every comparison, so valid_depth rejects it with 0, inf and negatives.
-    if (!(valid_depth(left) && valid_depth(right) && valid_depth(up) && valid_depth(down) && valid_depth(centre))) {
+    if (!stencil_valid(left, right, up, down, centre)) {
         gx = gy = 0.0f;
         if (mag) *mag = 0.0f;
         return;
@@ -96,10 +101,18 @@ __attribute__((target("avx2"))) inline __m256d load4(const double* p) {
     return _mm256_loadu_pd(p);
 }
 
-//! valid_depth on four lanes: z > 0 and z < 1e30, false for NaN.
-__attribute__((target("avx2"))) inline __m256d valid4(__m256d z) {
-    return _mm256_and_pd(_mm256_cmp_pd(z, _mm256_setzero_pd(), _CMP_GT_OQ),
-                         _mm256_cmp_pd(z, _mm256_set1_pd(1e30), _CMP_LT_OQ));
+//! stencil_valid on four double or eight float lanes (all bits set where valid).
+__attribute__((target("avx2"))) inline __m256d stencil_valid(__m256d left, __m256d right, __m256d up, __m256d down,
+                                                             __m256d centre) {
+    return _mm256_and_pd(_mm256_and_pd(_mm256_and_pd(valid_depth4(left), valid_depth4(right)),
+                                       _mm256_and_pd(valid_depth4(up), valid_depth4(down))),
+                         valid_depth4(centre));
+}
+__attribute__((target("avx2"))) inline __m256 stencil_valid(__m256 left, __m256 right, __m256 up, __m256 down,
+                                                            __m256 centre) {
+    return _mm256_and_ps(_mm256_and_ps(_mm256_and_ps(valid_depth8(left), valid_depth8(right)),
+                                       _mm256_and_ps(valid_depth8(up), valid_depth8(down))),
+                         valid_depth8(centre));
 }
 
 template <typename T>
@@ -122,9 +135,7 @@ __attribute__((target("avx2"))) void gradient_rows_avx2(const DepthView& depth, 
         for (; c + 4 <= c1; c += 4) {
             const __m256d left = load4(row + c - 1), right = load4(row + c + 1);
             const __m256d up = load4(above + c), down = load4(below + c), centre = load4(row + c);
-            const __m256d ok = _mm256_and_pd(
-                _mm256_and_pd(_mm256_and_pd(valid4(left), valid4(right)), _mm256_and_pd(valid4(up), valid4(down))),
-                valid4(centre));
+            const __m256d ok = stencil_valid(left, right, up, down, centre);
             const __m256d dx = _mm256_mul_pd(_mm256_sub_pd(right, left), half);  // exactly (right - left) / 2
             const __m256d dy = _mm256_mul_pd(_mm256_sub_pd(up, down), half);
             _mm_storeu_ps(gx + c, _mm256_cvtpd_ps(_mm256_and_pd(dx, ok)));
@@ -165,9 +176,7 @@ __attribute__((target("avx2"))) void gradient_rows_float_avx2(const DepthView& d
         for (; c + 8 <= c1; c += 8) {
             const __m256 left = _mm256_loadu_ps(row + c - 1), right = _mm256_loadu_ps(row + c + 1);
             const __m256 up = _mm256_loadu_ps(above + c), down = _mm256_loadu_ps(below + c);
-            const __m256 ok = _mm256_and_ps(_mm256_and_ps(_mm256_and_ps(valid_depth8(left), valid_depth8(right)),
-                                                          _mm256_and_ps(valid_depth8(up), valid_depth8(down))),
-                                            valid_depth8(_mm256_loadu_ps(row + c)));
+            const __m256 ok = stencil_valid(left, right, up, down, _mm256_loadu_ps(row + c));
             const __m256 dx = _mm256_mul_ps(_mm256_sub_ps(right, left), half);
             const __m256 dy = _mm256_mul_ps(_mm256_sub_ps(up, down), half);
             _mm256_storeu_ps(gx + c, _mm256_and_ps(dx, ok));
@@ -277,13 +286,6 @@ EdgeBounds<T> edge_bounds(float threshold) {
                                           : std::numeric_limits<T>::infinity()};
 }
 
-//! Whether the five depths pixel c's stencil reads are all valid.
-template <typename T>
-bool stencil_valid(const T* above, const T* row, const T* below, int c) {
-    return valid_depth(row[c - 1]) && valid_depth(row[c + 1]) && valid_depth(above[c]) && valid_depth(below[c]) &&
-           valid_depth(row[c]);
-}
-
 // Pixels [c0, c1) of one row, one at a time: the same bound, then the exact test.
 template <typename T>
 void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, int c1, EdgeBounds<T> bounds,
@@ -292,7 +294,7 @@ void edges_in_row_scalar(const T* above, const T* row, const T* below, int c0, i
         const T a = row[c + 1] - row[c - 1], b = above[c] - below[c];
         const T q = a * a + b * b;
         if (q < bounds.maybe) continue;  // NaN compares false: exact test
-        const bool certain = q >= bounds.certain && stencil_valid(above, row, below, c);
+        const bool certain = q >= bounds.certain && stencil_valid(row[c - 1], row[c + 1], above[c], below[c], row[c]);
         if (certain || is_edge(above, row, below, c, threshold)) out.push_back(index0 + c);
     }
 }
@@ -313,7 +315,6 @@ struct Lanes<float> {
     __attribute__((target("avx2"))) static V both(V a, V b) { return _mm256_and_ps(a, b); }
     __attribute__((target("avx2"))) static V not_below(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_NLT_UQ); }
     __attribute__((target("avx2"))) static V at_least(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_GE_OQ); }
-    __attribute__((target("avx2"))) static V valid(V z) { return valid_depth8(z); }
     __attribute__((target("avx2"))) static unsigned bits(V m) { return static_cast<unsigned>(_mm256_movemask_ps(m)); }
 };
 template <>
@@ -328,7 +329,6 @@ struct Lanes<double> {
     __attribute__((target("avx2"))) static V both(V a, V b) { return _mm256_and_pd(a, b); }
     __attribute__((target("avx2"))) static V not_below(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_NLT_UQ); }
     __attribute__((target("avx2"))) static V at_least(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
-    __attribute__((target("avx2"))) static V valid(V z) { return valid_depth4(z); }
     __attribute__((target("avx2"))) static unsigned bits(V m) { return static_cast<unsigned>(_mm256_movemask_pd(m)); }
 };
 
@@ -348,10 +348,8 @@ __attribute__((target("avx2"))) int edges_in_row_avx2(const T* above, const T* r
         const typename L::V q = L::add(L::mul(a, a), L::mul(b, b));
         unsigned lanes = L::bits(L::not_below(q, maybe));
         if (lanes == 0) continue;
-        const typename L::V stencil_valid =
-            L::both(L::both(L::both(L::valid(left), L::valid(right)), L::both(L::valid(up), L::valid(down))),
-                    L::valid(L::load(row + c)));
-        const unsigned sure = L::bits(L::both(L::at_least(q, certain), stencil_valid));
+        const typename L::V valid = stencil_valid(left, right, up, down, L::load(row + c));
+        const unsigned sure = L::bits(L::both(L::at_least(q, certain), valid));
         for (; lanes != 0; lanes &= lanes - 1) {
             const int lane = __builtin_ctz(lanes);
             const int x = c + lane;
