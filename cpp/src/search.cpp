@@ -59,6 +59,11 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_avx2(const Gradient& g, in
     }
 }
 
+// The mask that loads a 5 x 5 window's row of floats: five lanes, no read past the row.
+__attribute__((target("avx2"))) inline __m256i first_five_lanes() {
+    return _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);
+}
+
 // Whether add_agreeing_5x5_unordered_avx2 may sum a window whose tiles' values span `range`: none
 // subnormal, infinite or NaN, and the nonzero ones within 2^24 of each other in exponent.
 inline bool sums_in_any_order(const GradientTiles::ExponentRange& range) {
@@ -73,7 +78,7 @@ inline bool sums_in_any_order(const GradientTiles::ExponentRange& range) {
 __attribute__((target("avx2"))) void add_agreeing_5x5_unordered_avx2(const Gradient& g, int y0, int x0, double gx0,
                                                                      double gy0, double& sx, double& sy) {
     const __m256d ex = _mm256_set1_pd(gx0), ey = _mm256_set1_pd(gy0), zero = _mm256_setzero_pd();
-    const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
+    const __m256i five = first_five_lanes();
     __m256d sum_x = zero, sum_y = zero;
     for (int y = y0; y < y0 + 5; ++y) {
         const __m256 row_x = _mm256_maskload_ps(g.gx.ptr<float>(y) + x0, five);
@@ -99,7 +104,7 @@ __attribute__((target("avx2"))) void add_agreeing_5x5_unordered_avx2(const Gradi
 // The farthest valid depth (0 where none is) over the 5 x 5 window at (y0, x0) of a view with
 // contiguous float32 rows.
 __attribute__((target("avx2"))) double farthest_5x5_avx2(const DepthView& depth, int y0, int x0) {
-    const __m256i five = _mm256_setr_epi32(-1, -1, -1, -1, -1, 0, 0, 0);  // no read past the window's row
+    const __m256i five = first_five_lanes();
     __m256 farthest = _mm256_setzero_ps();
     for (int y = y0; y < y0 + 5; ++y) {
         const __m256 z = _mm256_maskload_ps(depth.row<float>(y) + x0, five);
@@ -193,12 +198,10 @@ public:
 
     std::vector<Candidate> run() const {
         std::vector<Candidate> out;
-        int r = 0, row_start = 0;  // find_edges' list is in raster order: the next row is one step on
+        // find_edges' list is in raster order: a division only where the row changes.
+        int r = 0, row_start = 0;
         for (const int edge : edges_) {
-            if (edge - row_start >= cols_ && edge - row_start < 2 * cols_) {
-                ++r;
-                row_start += cols_;
-            } else if (edge < row_start || edge - row_start >= cols_) {
+            if (edge < row_start || edge - row_start >= cols_) {
                 r = edge / cols_;
                 row_start = r * cols_;
             }
