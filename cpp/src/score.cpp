@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 
 namespace graspfind {
@@ -70,23 +71,12 @@ class Packed {
 public:
     static constexpr std::size_t kPadding = 3;
 
-    explicit Packed(std::size_t n) {
+    //! The candidates in `order`, then the padding.
+    Packed(const std::vector<Candidate>& candidates, const std::vector<std::size_t>& order) {
         for (std::vector<double>* field : {&x, &y, &width, &angle, &jaw_x, &jaw_y, &support, &lo, &hi}) {
-            field->reserve(n + kPadding);
+            field->reserve(order.size() + kPadding);
         }
-    }
-    void push(const Candidate& c) {
-        x.push_back(c.center.x());
-        y.push_back(c.center.y());
-        width.push_back(c.width_px);
-        angle.push_back(c.angle);
-        jaw_x.push_back(std::cos(c.angle));  // in pixels (v down): the jaws close along (sin, -cos)
-        jaw_y.push_back(std::sin(c.angle));
-        support.push_back(0.0);
-        lo.push_back(0.0);
-        hi.push_back(0.0);
-    }
-    void pad() {
+        for (const std::size_t i : order) push(candidates[i]);
         for (std::size_t i = 0; i < kPadding; ++i) push(Candidate{});
     }
 
@@ -114,6 +104,17 @@ public:
 
 private:
     SimilarityFields fields(std::size_t k) const { return {x[k], y[k], width[k], angle[k]}; }
+    void push(const Candidate& c) {
+        x.push_back(c.center.x());
+        y.push_back(c.center.y());
+        width.push_back(c.width_px);
+        angle.push_back(c.angle);
+        jaw_x.push_back(std::cos(c.angle));  // in pixels (v down): the jaws close along (sin, -cos)
+        jaw_y.push_back(std::sin(c.angle));
+        support.push_back(0.0);
+        lo.push_back(0.0);
+        hi.push_back(0.0);
+    }
 };
 
 // Tests k against m_begin..m_end - 1 and adds each similar pair to both.
@@ -202,9 +203,7 @@ std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, co
     const SpatialHash hash(centers, similarity.radius_px);
     const std::vector<std::size_t>& order = hash.order();
     // In the hash's cell order, so that a cell's neighbours are read from contiguous memory.
-    Packed packed(order.size());
-    for (const std::size_t i : order) packed.push(candidates[i]);
-    packed.pad();
+    Packed packed(candidates, order);
     // Similarity is symmetric, so each pair is tested once and counted for both.
     hash.for_each_cell_pair([&](SpatialHash::Run a, SpatialHash::Run b) {
         const bool same_cell = a == b;
@@ -218,9 +217,9 @@ std::vector<Score> score_candidates(const std::vector<Candidate>& candidates, co
 
 std::vector<Score> score_candidates_brute_force(const std::vector<Candidate>& candidates,
                                                 const Similarity& similarity) {
-    Packed packed(candidates.size());
-    for (const Candidate& c : candidates) packed.push(c);
-    packed.pad();
+    std::vector<std::size_t> as_given(candidates.size());
+    std::iota(as_given.begin(), as_given.end(), std::size_t{0});
+    Packed packed(candidates, as_given);
     std::vector<Score> scores;
     scores.reserve(candidates.size());
     for (std::size_t i = 0; i < candidates.size(); ++i) {
