@@ -472,10 +472,8 @@ void GradientTiles::compute_tile(int tile_row, int tile_col) {
     const int r0 = tile_row * kTileRows, r1 = std::min(r0 + kTileRows, depth_.rows);
     const int c0 = tile_col * kTileCols, c1 = std::min(c0 + kTileCols, depth_.cols);
     gradient_window(depth_, planes_, r0, r1, c0, c1);
-    const std::size_t tile =
-        static_cast<std::size_t>(tile_row) * static_cast<std::size_t>(tile_cols_) + static_cast<std::size_t>(tile_col);
-    exponents_[tile] = exponent_range_of(planes_, r0, r1, c0, c1);
-    done_[tile] = 1;
+    exponents_[tile(tile_row, tile_col)] = exponent_range_of(planes_, r0, r1, c0, c1);
+    done_[tile(tile_row, tile_col)] = 1;
 }
 
 Gradient depth_gradient(const DepthView& depth, bool with_direction) {

@@ -67,17 +67,12 @@ public:
         // one), which was a misprediction a call.
         const int tr0 = r0 / kTileRows, tr1 = r1 / kTileRows, tc0 = c0 / kTileCols, tc1 = c1 / kTileCols;
         if (tr1 - tr0 <= 1 && tc1 - tc0 <= 1) {
-            const std::uint8_t* top =
-                done_.data() + static_cast<std::size_t>(tr0) * static_cast<std::size_t>(tile_cols_);
-            const std::uint8_t* bottom =
-                done_.data() + static_cast<std::size_t>(tr1) * static_cast<std::size_t>(tile_cols_);
+            const std::uint8_t *top = done_.data() + tile(tr0, 0), *bottom = done_.data() + tile(tr1, 0);
             if ((top[tc0] & top[tc1] & bottom[tc0] & bottom[tc1]) != 0) return;
         }
         for (int tr = tr0; tr <= tr1; ++tr) {
-            const std::uint8_t* done =
-                done_.data() + static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_);
             for (int tc = tc0; tc <= tc1; ++tc) {
-                if (!done[tc]) compute_tile(tr, tc);
+                if (!done_[tile(tr, tc)]) compute_tile(tr, tc);
             }
         }
     }
@@ -101,29 +96,28 @@ public:
     //! Over the tiles the window rows [r0, r1] x columns [c0, c1] (inside the image, required) touches.
     ExponentRange exponent_range(int r0, int r1, int c0, int c1) const {
         const int tr0 = r0 / kTileRows, tr1 = r1 / kTileRows, tc0 = c0 / kTileCols, tc1 = c1 / kTileCols;
-        const auto tile = [&](int tr, int tc) -> const ExponentRange& {
-            return exponents_[static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) +
-                              static_cast<std::size_t>(tc)];
-        };
         ExponentRange range;
         if (tr1 - tr0 <= 1 && tc1 - tc0 <= 1) {  // as in require: 2 x 2 tiles, repeats where one
-            for (const ExponentRange* t : {&tile(tr0, tc0), &tile(tr0, tc1), &tile(tr1, tc0), &tile(tr1, tc1)}) {
-                range.add(*t);
-            }
+            const ExponentRange *top = exponents_.data() + tile(tr0, 0), *bottom = exponents_.data() + tile(tr1, 0);
+            for (const ExponentRange* t : {top + tc0, top + tc1, bottom + tc0, bottom + tc1}) range.add(*t);
             return range;
         }
         for (int tr = tr0; tr <= tr1; ++tr) {
-            for (int tc = tc0; tc <= tc1; ++tc) range.add(tile(tr, tc));
+            for (int tc = tc0; tc <= tc1; ++tc) range.add(exponents_[tile(tr, tc)]);
         }
         return range;
     }
 
 private:
     void compute_tile(int tile_row, int tile_col);
+    //! Tile (tr, tc)'s place in done_ and exponents_.
+    std::size_t tile(int tr, int tc) const {
+        return static_cast<std::size_t>(tr) * static_cast<std::size_t>(tile_cols_) + static_cast<std::size_t>(tc);
+    }
 
     DepthView depth_;
     Gradient planes_;
-    int tile_cols_ = 0;  // tiles in a row of done_
+    int tile_cols_ = 0;  // tiles in a row
     std::vector<std::uint8_t> done_;
     std::vector<ExponentRange> exponents_;  // each computed tile's
 };
