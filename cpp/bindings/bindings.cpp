@@ -211,7 +211,7 @@ void bind_explanation(py::module_& m) {
                 d["too_wide"] = s.too_wide, d["no_opposite"] = s.no_opposite;
                 d["width"] = s.width, d["antipodal"] = s.antipodal;
                 d["friction"] = s.friction, d["partner_corner"] = s.partner_corner;
-                d["off_object"] = s.off_object, d["candidates"] = s.candidates;
+                d["off_object"] = s.off_object, d["fixture"] = s.fixture, d["candidates"] = s.candidates;
                 return d;
             },
             "the search's counts: edge pixels, each test's rejections, candidates")
@@ -552,6 +552,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("range_weight", &Config::range_weight)
         .def_readwrite("grasps_per_object", &Config::grasps_per_object)
         .def_readwrite("min_object_area_px", &Config::min_object_area_px)
+        .def_readwrite("max_object_size_m", &Config::max_object_size_m, "larger regions are fixtures (bin walls)")
+        .def_readwrite("max_object_size_px", &Config::max_object_size_px, "without a camera")
         .def_readwrite("max_pixels", &Config::max_pixels, "pixel budget of a frame; more is a ValueError")
         .def_readwrite("finger_pad_width_m", &Config::finger_pad_width_m, "the pad's extent across the closing line")
         .def_readwrite("finger_thickness_m", &Config::finger_thickness_m, "a finger's extent along the closing line")

@@ -90,6 +90,8 @@ class Config(metaclass=_Pybind11Type):
     range_weight: float
     grasps_per_object: int
     min_object_area_px: int
+    max_object_size_m: float
+    max_object_size_px: float
     max_pixels: int
     finger_pad_width_m: float
     finger_thickness_m: float

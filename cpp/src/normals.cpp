@@ -49,11 +49,9 @@ EdgeNormals::EdgeNormals(const DepthView& depth, GradientTiles& gradient, const 
       camera_(camera),
       rows_(depth.rows),
       cols_(depth.cols),
-      antipodal_tolerance_(config.antipodal_tolerance),
+      antipodal_(config.antipodal_tolerance),
+      friction_cone_(std::atan(config.friction_coef)),
       flatness_tolerance_m_(config.flatness_tolerance_m),
-      cos_antipodal_(std::cos(config.antipodal_tolerance)),
-      clearly_beyond_antipodal_(cos_antipodal_ - 1e-9 - 1e-12),
-      clearly_within_antipodal_(cos_antipodal_ + 1e-9 + 1e-12),
       contiguous_float_(depth.type == DepthType::float32 && depth.rows_contiguous()) {}
 
 GradientSum EdgeNormals::agreeing_sum(int r, int c, double gx0, double gy0) const {
@@ -86,7 +84,7 @@ std::optional<ImageNormal> EdgeNormals::normal_at(int r, int c, double gx0, doub
     return ImageNormal{s.x / m, -s.y / m};
 }
 
-// That test decides by the dot product wherever it is more than 1e-9 off cos(tolerance).
+// AngleBound::exceeded decides by the dot product wherever it is more than 1e-9 off cos(angle).
 // Here the dot product is p / m, p = sx nu - sy nv and m^2 = sx^2 + sy^2, compared with the
 // band's ends C through squares (p < C m: p < 0 or p^2 < C^2 m^2, for C >= 0), with no root
 // or division. Each side is a few roundings off (sx and sy, sums of floats, neither overflow
@@ -99,14 +97,14 @@ bool EdgeNormals::agrees_at_step(int r, int c, const ImageNormal& n) const {
     if (!(m2 > 0.0)) return false;
     const double p = s.x * n.u - s.y * n.v;
     // p < C m, for either sign of C (C < 0 only where the tolerance is near pi/2).
-    const double beyond = clearly_beyond_antipodal_;
+    const double beyond = friction_cone_.clearly_beyond();
     const bool below =
         beyond >= 0.0 ? p < 0.0 || p * p < beyond * beyond * m2 : p < 0.0 && p * p > beyond * beyond * m2;
     if (below) return false;
-    const double within = clearly_within_antipodal_;  // > 0
+    const double within = friction_cone_.clearly_within();  // > 0
     if (p > 0.0 && p * p > within * within * m2) return true;
     const double exact = std::hypot(s.x, s.y);
-    return !beyond_antipodal_tolerance(s.x / exact * n.u + -s.y / exact * n.v);
+    return !outside_friction_cone(s.x / exact * n.u + -s.y / exact * n.v);
 }
 
 // A tilted camera sees no depth step where the top face turns into a side face, and the side

@@ -1,8 +1,8 @@
 // The outward normal of a depth edge in the image, read from the gradient over a 5 x 5 window,
 // and the tests the search builds on it: whether a normal agrees with an expected one within
-// antipodal_tolerance, the normal of a crease (where a top face turns into a side face), and
-// whether a contact lies on a straight stretch of edge, and on which side of its step an edge pixel lies. A unit of its
-// own: the search asks it at both contacts and along both edges.
+// the friction cone, the normal of a crease (where a top face turns into a side face), whether
+// a finger pad's contact patch there is stable, and on which side of its step an edge pixel
+// lies. A unit of its own: the search asks it at both contacts and along both edges.
 #pragma once
 
 #include "graspfind/gradient.hpp"
@@ -28,11 +28,38 @@ struct GradientSum {
     double x = 0.0, y = 0.0;
 };
 
+// An angle tolerance decided on the dot product of two unit vectors: whether the angle between
+// them, acos(clamp(dot, -1, 1)), exceeds `angle`. Where dot is clearly off cos(angle), the
+// comparison of the two decides (acos and cos are each within an ulp or two, and 1e-9 in dot is
+// at least 1e-9 in angle); only near the boundary is acos itself computed.
+class AngleBound {
+public:
+    explicit AngleBound(double angle)
+        : angle_(angle),
+          cos_(std::cos(angle)),
+          clearly_beyond_(cos_ - 1e-9 - 1e-12),
+          clearly_within_(cos_ + 1e-9 + 1e-12) {}
+
+    bool exceeded(double dot) const {
+        if (dot < cos_ - 1e-9) return true;
+        if (dot > cos_ + 1e-9) return false;
+        return std::acos(std::clamp(dot, -1.0, 1.0)) > angle_;
+    }
+    double angle() const { return angle_; }
+    // A band 1e-12 wider than exceeded's, for tests that compare the dot product through squares
+    // (agrees_at_step): outside it they decide as exceeded does.
+    double clearly_beyond() const { return clearly_beyond_; }
+    double clearly_within() const { return clearly_within_; }
+
+private:
+    double angle_, cos_, clearly_beyond_, clearly_within_;
+};
+
 // The edge normals of one frame: the gradient tiles (computed where read) and, for creases, the
 // depth and the camera. The tiles, depth and camera must outlive it.
 class EdgeNormals {
 public:
-    // Reads config's antipodal_tolerance and flatness_tolerance_m.
+    // Reads config's antipodal_tolerance, friction_coef and flatness_tolerance_m.
     EdgeNormals(const DepthView& depth, GradientTiles& gradient, const std::optional<Camera>& camera,
                 const Config& config);
 
@@ -53,9 +80,9 @@ public:
     // the walk ends, the direction expected there. None when no gradient there agrees.
     std::optional<ImageNormal> normal_at(int r, int c, double gx0, double gy0) const;
 
-    // Whether the step edge's normal at (r, c), expecting the outward normal n, is within
-    // antipodal_tolerance of it: normal_at and beyond_antipodal_tolerance, decided without a
-    // root wherever it can be (see normals.cpp).
+    // Whether the step edge's normal at (r, c), expecting the outward normal n, lies inside the
+    // friction cone around it (atan(friction_coef)): normal_at and outside_friction_cone,
+    // decided without a root wherever it can be (see normals.cpp).
     bool agrees_at_step(int r, int c, const ImageNormal& n) const;
 
     // The outward normal of the crease at the interior pixel (r, c) where the plane `top`
@@ -64,27 +91,29 @@ public:
     std::optional<ImageNormal> crease_normal(const Eigen::Vector3d& top_normal, const Eigen::Vector3d& top_point, int r,
                                              int c) const;
 
-    // Whether the angle between two unit vectors with dot product `dot`, acos(clamp(dot, -1, 1)),
-    // exceeds antipodal_tolerance. Where dot is clearly off cos(tolerance), the comparison of
-    // the two decides (acos and cos are each within an ulp or two, and 1e-9 in dot is at least
-    // 1e-9 in angle); only near the boundary is acos itself computed.
-    bool beyond_antipodal_tolerance(double dot) const {
-        if (dot < cos_antipodal_ - 1e-9) return true;
-        if (dot > cos_antipodal_ + 1e-9) return false;
-        return std::acos(std::clamp(dot, -1.0, 1.0)) > antipodal_tolerance_;
-    }
+    // Whether the angle between two unit vectors with dot product `dot` exceeds
+    // antipodal_tolerance (the two contacts' edges are not parallel enough).
+    bool beyond_antipodal_tolerance(double dot) const { return antipodal_.exceeded(dot); }
+    // Whether it exceeds the friction cone's half-angle, atan(friction_coef).
+    bool outside_friction_cone(double dot) const { return friction_cone_.exceeded(dot); }
 
-    // A contact must lie on a straight stretch of edge at least a finger pad long: at
-    // half_length_px along the edge on both sides of (r, c) the normal still agrees. This
-    // rejects box corners, whose smoothed normal points along the diagonal. `agrees(y, x)` tells
-    // whether the normal at a pixel is within antipodal_tolerance of n; both points must be
-    // interior pixels.
+    // Whether a finger pad's contact patch, the stretch of edge within half_length_px of (r, c)
+    // along it, holds the pad stably: the edge's normal agrees with n (within the friction cone,
+    // `agrees(y, x)`) at both ends of the patch and half-way to each. A force along n then stays
+    // inside the cone wherever on the patch the pad bears, so the contact neither slides nor
+    // rolls off. That bounds the edge's curvature (radius at least half_length_px /
+    // atan(friction_coef): about 1.1 cm for the default 1 cm pad contact and friction 0.5, so
+    // cans and mugs pass) and rejects corners, where the normal turns by a right angle. Samples
+    // must be interior pixels; the ends are tried first, as they fail most.
     template <typename Agrees>
-    bool on_straight_edge(int r, int c, const ImageNormal& n, double half_length_px, const Agrees& agrees) const {
-        for (const double side : {-1.0, 1.0}) {
-            const int x = round_to_int(c - side * n.v * half_length_px);
-            const int y = round_to_int(r + side * n.u * half_length_px);
-            if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_ || !agrees(y, x)) return false;
+    bool on_stable_patch(int r, int c, const ImageNormal& n, double half_length_px, const Agrees& agrees) const {
+        for (const double fraction : {1.0, 0.5}) {
+            for (const double side : {-1.0, 1.0}) {
+                const double s = side * fraction * half_length_px;
+                const int x = round_to_int(c - n.v * s);
+                const int y = round_to_int(r + n.u * s);
+                if (x < 1 || y < 1 || x + 1 >= cols_ || y + 1 >= rows_ || !agrees(y, x)) return false;
+            }
         }
         return true;
     }
@@ -97,11 +126,10 @@ private:
     GradientTiles& gradient_;
     const std::optional<Camera>& camera_;
     const int rows_, cols_;
-    const double antipodal_tolerance_;
+    const AngleBound antipodal_;      // between the two contacts' edges
+    const AngleBound friction_cone_;  // over a contact's patch (agrees_at_step)
     const double flatness_tolerance_m_;
-    const double cos_antipodal_;
-    const double clearly_beyond_antipodal_, clearly_within_antipodal_;  // agrees_at_step's band
-    const bool contiguous_float_;                                       // rows readable as float arrays
+    const bool contiguous_float_;  // rows readable as float arrays
 };
 
 }  // namespace graspfind

@@ -81,6 +81,8 @@ void ObjectRegions::flood(int r, int c, int region) {
     const int cols = state_.cols;
     Region& out = regions_[static_cast<std::size_t>(region)];
     out.first_pixel = r * cols + c;
+    out.first_row = out.last_row = r;
+    out.first_col = out.last_col = c;
     stack_.clear();
     grow_run(r, c, region);
     while (!stack_.empty()) {
@@ -92,6 +94,10 @@ void ObjectRegions::flood(int r, int c, int region) {
         stack_.pop_back();
         out.area += x1 - x0 + 1;
         out.first_pixel = std::min(out.first_pixel, y * cols + x0);
+        out.first_row = std::min(out.first_row, y);
+        out.last_row = std::max(out.last_row, y);
+        out.first_col = std::min(out.first_col, x0);
+        out.last_col = std::max(out.last_col, x1);
         for (const int ny : {y - 1, y + 1}) {
             if (ny < 0 || ny >= state_.rows) continue;
             int* row = state_.ptr<int>(ny);

@@ -253,7 +253,8 @@ std::string Explanation::summary() const {
                                                             {"antipodal", search.antipodal},
                                                             {"friction", search.friction},
                                                             {"corner at p2", search.partner_corner},
-                                                            {"off any object", search.off_object}};
+                                                            {"off any object", search.off_object},
+                                                            {"on a fixture", search.fixture}};
     s << "search: " << search.candidates << " candidates; rejected:";
     for (const auto& [name, count] : rejections) {
         if (count > 0) s << " " << name << " " << count << ";";

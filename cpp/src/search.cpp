@@ -179,7 +179,7 @@ private:
         if (!normals_.on_near_side(r, c, *n1, z1)) return rejected(&SearchCounts::far_side);
         const Limits limits = limits_at(z1, camera_, config_, diagonal_px_);
         const auto agrees = [&](int y, int x) { return normals_.agrees_at_step(y, x, *n1); };
-        if (!normals_.on_straight_edge(r, c, *n1, limits.contact_px / 2, agrees)) {
+        if (!normals_.on_stable_patch(r, c, *n1, limits.contact_px / 2, agrees)) {
             return rejected(&SearchCounts::corner);
         }
         // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
@@ -274,9 +274,9 @@ private:
         const auto agrees = [&](int y, int x) {
             if (!crease) return normals_.agrees_at_step(y, x, *n2);
             const auto m = normals_.crease_normal(plane->normal, plane->point, y, x);
-            return m && !normals_.beyond_antipodal_tolerance(m->u * n2->u + m->v * n2->v);
+            return m && !normals_.outside_friction_cone(m->u * n2->u + m->v * n2->v);
         };
-        if (!normals_.on_straight_edge(crease ? cv : v, crease ? cu : u, *n2, limits.contact_px / 2, agrees)) {
+        if (!normals_.on_stable_patch(crease ? cv : v, crease ? cu : u, *n2, limits.contact_px / 2, agrees)) {
             return rejected(&SearchCounts::partner_corner);
         }
 
@@ -289,7 +289,16 @@ private:
         if (!place_on_object(cand, objects_, depth_, (p1.z + depth_.at(last_v, last_u)) / 2.0)) {
             return rejected(&SearchCounts::off_object);
         }
+        if (is_fixture(cand)) return rejected(&SearchCounts::fixture);
         return cand;
+    }
+
+    // Whether the candidate's object is larger across than max_object_size (metres at the
+    // candidate's depth, with a camera): a bin's walls or a shelf, which no grasp lifts.
+    bool is_fixture(const Candidate& cand) const {
+        const double extent_px = objects_.extent_px(cand.object_id);
+        if (camera_) return extent_px * cand.depth / camera_->fx > config_.max_object_size_m;
+        return extent_px > config_.max_object_size_px;
     }
 
     // A surface steeper than max_surface_slope (a side, not a top) is grasped across only where

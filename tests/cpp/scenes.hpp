@@ -15,6 +15,7 @@ struct Box {
     double yaw = 0.0;                     //!< rad, rotation of its axes in the image (v down)
     double height_m = 0.05;
     std::uint8_t r = 255, g = 128, b = 0;  //!< orange
+    bool round = false;                    //!< an upright cylinder: the ellipse inscribed in the sides
 };
 
 struct Scene {
@@ -31,6 +32,7 @@ struct Scene {
         const double du = u - b.u, dv = v - b.v;
         const double a = du * std::cos(b.yaw) + dv * std::sin(b.yaw);
         const double c = -du * std::sin(b.yaw) + dv * std::cos(b.yaw);
+        if (b.round) return (a * a) / (b.size_u * b.size_u / 4) + (c * c) / (b.size_v * b.size_v / 4) <= 1.0;
         return std::abs(a) <= b.size_u / 2 && std::abs(c) <= b.size_v / 2;
     }
 

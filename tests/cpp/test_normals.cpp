@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace graspfind {
@@ -16,6 +18,7 @@ using test::Box;
 using test::Scene;
 
 constexpr double kTolerance = 0.3;  // antipodal_tolerance, rad
+constexpr double kFriction = 0.5;   // friction_coef: the cone's half-angle is atan(0.5), 0.4636 rad
 
 // One box, 40 x 40 pixels centred at (80, 60): its top face spans u and v in [60, 100] and [40, 80].
 Scene one_box() {
@@ -36,6 +39,7 @@ struct Normals {
         tiles.reset(depth);
         Config config;
         config.antipodal_tolerance = kTolerance;
+        config.friction_coef = kFriction;
         normals.emplace(depth, tiles, camera, config);
     }
     const EdgeNormals& operator*() const { return *normals; }
@@ -83,7 +87,7 @@ TEST(AgreeingSum, SumsOnlyTheAgreeingGradientsAndClipsAtTheBorder) {
     EXPECT_EQ(corner.x, 0.0);
 }
 
-TEST(AgreesAtStep, DecidesAsNormalAtAndTheToleranceDo) {
+TEST(AgreesAtStep, DecidesAsNormalAtAndTheFrictionConeDo) {
     Scene s;
     s.boxes.push_back(Box{80.0, 60.0, 50.0, 30.0, 0.4});  // rotated: normals at every angle near its corners
     s.render();
@@ -95,7 +99,7 @@ TEST(AgreesAtStep, DecidesAsNormalAtAndTheToleranceDo) {
                 const ImageNormal expected{std::cos(angle), std::sin(angle)};
                 const auto normal = n->normal_at(r, c, expected.u, -expected.v);
                 const bool reference =
-                    normal && !n->beyond_antipodal_tolerance(normal->u * expected.u + normal->v * expected.v);
+                    normal && !n->outside_friction_cone(normal->u * expected.u + normal->v * expected.v);
                 ASSERT_EQ(n->agrees_at_step(r, c, expected), reference) << r << ", " << c << " at " << angle;
                 agreed += reference ? 1 : 0;
                 ++checked;
@@ -117,6 +121,17 @@ TEST(BeyondAntipodalTolerance, ComparesTheAngleWithTheTolerance) {
     EXPECT_TRUE(n->beyond_antipodal_tolerance(std::cos(kTolerance + 2e-9)));
     EXPECT_TRUE(n->beyond_antipodal_tolerance(-1.0));
     EXPECT_FALSE(n->beyond_antipodal_tolerance(1.0 + 1e-12));  // rounding past 1 is clamped
+}
+
+TEST(OutsideFrictionCone, ComparesTheAngleWithTheConesHalfAngle) {
+    const Scene s = one_box();
+    const Normals n(s.depth_view());
+    const double cone = std::atan(kFriction);
+    EXPECT_FALSE(n->outside_friction_cone(std::cos(cone - 1e-3)));
+    EXPECT_TRUE(n->outside_friction_cone(std::cos(cone + 1e-3)));
+    // Between the antipodal tolerance (0.3) and the cone (0.46): inside the one, beyond the other.
+    EXPECT_FALSE(n->outside_friction_cone(std::cos(0.4)));
+    EXPECT_TRUE(n->beyond_antipodal_tolerance(std::cos(0.4)));
 }
 
 // A top face at z = 0.5 for u <= 80 turning, at the crease u = 80, into a face that falls away
@@ -161,17 +176,52 @@ TEST(CreaseNormal, NoneWhereANeighbourHasNoReading) {
     EXPECT_TRUE(n->crease_normal(top_normal, top_point, 30, 92));
 }
 
-TEST(OnStraightEdge, HoldsMidSideAndFailsAtACorner) {
+TEST(OnStablePatch, HoldsMidSideAndFailsAtACorner) {
     const Scene s = one_box();
     const Normals n(s.depth_view());
     const ImageNormal left{-1.0, 0.0};
     const auto agrees = [&](int y, int x) { return n->agrees_at_step(y, x, left); };
-    EXPECT_TRUE(n->on_straight_edge(60, 60, left, 10.0, agrees));   // rows 50 and 70 of the left side
-    EXPECT_FALSE(n->on_straight_edge(42, 60, left, 10.0, agrees));  // row 32 is past the corner
-    // Both ends must be interior pixels.
+    EXPECT_TRUE(n->on_stable_patch(60, 60, left, 10.0, agrees));   // rows 50 to 70 of the left side
+    EXPECT_FALSE(n->on_stable_patch(42, 60, left, 10.0, agrees));  // row 32 is past the corner
+    // Every sample must be an interior pixel.
     const auto always = [](int, int) { return true; };
-    EXPECT_TRUE(n->on_straight_edge(60, 60, left, 58.0, always));
-    EXPECT_FALSE(n->on_straight_edge(60, 60, left, 60.0, always));
+    EXPECT_TRUE(n->on_stable_patch(60, 60, left, 58.0, always));
+    EXPECT_FALSE(n->on_stable_patch(60, 60, left, 60.0, always));
+}
+
+// The patch's ends and its half-way points are all asked, so a notch half-way along fails it.
+TEST(OnStablePatch, AsksHalfWayAsWellAsTheEnds) {
+    const Scene s = one_box();
+    const Normals n(s.depth_view());
+    const ImageNormal left{-1.0, 0.0};
+    std::vector<int> rows_asked;
+    const auto record = [&](int y, int) {
+        rows_asked.push_back(y);
+        return true;
+    };
+    EXPECT_TRUE(n->on_stable_patch(60, 60, left, 10.0, record));
+    std::sort(rows_asked.begin(), rows_asked.end());
+    EXPECT_EQ(rows_asked, (std::vector<int>{50, 55, 65, 70}));
+    const auto notch_at_65 = [](int y, int) { return y != 65; };
+    EXPECT_FALSE(n->on_stable_patch(60, 60, left, 10.0, notch_at_65));
+}
+
+// An upright cylinder seen from above: its rim turns by half_length / radius over half a patch.
+// Inside the friction cone (atan 0.5 = 0.46 rad) for a 30-pixel radius and a 5-pixel half
+// patch (0.17 rad); outside it for a 9-pixel radius (0.56 rad).
+TEST(OnStablePatch, HoldsOnACylindersRimUnlessItCurvesPastTheCone) {
+    for (const auto& [radius, stable] : {std::pair{30.0, true}, std::pair{9.0, false}}) {
+        Scene s;
+        s.boxes.push_back(Box{80.0, 60.0, 2 * radius, 2 * radius});
+        s.boxes.back().round = true;
+        s.render();
+        const Normals n(s.depth_view());
+        // The rim's leftmost near-side pixel, and its outward normal.
+        const int r = 60, c = static_cast<int>(std::ceil(80.0 - radius));
+        const ImageNormal left{-1.0, 0.0};
+        const auto agrees = [&](int y, int x) { return n->agrees_at_step(y, x, left); };
+        EXPECT_EQ(n->on_stable_patch(r, c, left, 5.0, agrees), stable) << radius;
+    }
 }
 
 }  // namespace

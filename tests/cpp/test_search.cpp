@@ -163,6 +163,31 @@ TEST(FindCandidates, BoxWiderThanTheGripperGivesNoGrasp) {
     EXPECT_FALSE(find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s, 1000.0), Config{}).empty());
 }
 
+// A wall 380 pixels long and 12 wide (a bin's side) is as graspable across as a block, but it is
+// a fixture: no candidate on it, each counted as such. A 40-pixel box beside it keeps its own.
+TEST(FindCandidates, NoCandidateOnARegionLargerThanAnObjectCanBe) {
+    Scene s;
+    s.rows = 160;
+    s.cols = 420;
+    s.boxes.push_back(Box{210.0, 30.0, 380.0, 12.0});
+    s.boxes.push_back(Box{210.0, 110.0, 40.0, 40.0});
+    s.render();
+    Workspace workspace;
+    Explanation why;
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{}, workspace, &why);
+    EXPECT_GT(why.search.fixture, 100);
+    ASSERT_FALSE(cands.empty());
+    for (const Candidate& c : cands) EXPECT_TRUE(Scene::inside(s.boxes[1], c.center.x(), c.center.y()));
+    // A larger limit takes the wall for an object again.
+    Config lenient;
+    lenient.max_object_size_px = 500.0;
+    Explanation lenient_why;
+    const auto with_wall = find_candidates(s.depth_view(), RgbView{}, std::nullopt, lenient, workspace, &lenient_why);
+    EXPECT_EQ(lenient_why.search.fixture, 0);
+    EXPECT_TRUE(std::any_of(with_wall.begin(), with_wall.end(),
+                            [&](const Candidate& c) { return Scene::inside(s.boxes[0], c.center.x(), c.center.y()); }));
+}
+
 TEST(FindCandidates, ASlitWithNoReadingThroughTheBoxIsFilledAndGraspedAcross) {
     Scene s = one_box();
     for (int v = 0; v < s.rows; ++v) s.at(80, v) = std::numeric_limits<float>::quiet_NaN();  // a dropout slit

@@ -77,12 +77,11 @@ def test_an_rgb_image_does_not_change_what_the_default_object_test_finds():
 
 
 # The issue's target: a frame with a graspable object gets grasps, and their centres lie on it.
-# Measured today (README, "Real sensors"): eight tabletop frames get grasps across their objects'
-# bodies, all on them; the blue and the red mug get none (most of their near-side edge pixels fail
-# the straight-edge rule, then the slope and flatness tests), and the bins' thin, curved objects get
-# none or are missed. Strict: a fix makes these fail until the
-# marks come off.
-KNOWN_MISSES = {"blue_mug", "red_mug"} | set(BIN)
+# Measured today (README, "Real sensors"): all ten tabletop frames get grasps, all on their
+# objects. The bins' thin objects, packed against each other and the walls, get none (input-1,
+# suction) or grasps mostly off them (input-0). Strict: a fix makes these fail until the marks
+# come off.
+KNOWN_MISSES = set(BIN)
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -83,6 +84,11 @@ public:
     int at(int r, int c);
     //! The first pixel of a region in raster order, r * cols + c: its place in a whole-image labelling's scan.
     int first_pixel(int region) const { return regions_[static_cast<std::size_t>(region)].first_pixel; }
+    //! The diagonal of a region's bounding box, in pixels (what max_object_size is compared with).
+    double extent_px(int region) const {
+        const Region& g = regions_[static_cast<std::size_t>(region)];
+        return std::hypot(g.last_row - g.first_row + 1, g.last_col - g.first_col + 1);
+    }
 
 private:
     void flood(int r, int c, int region);
@@ -91,6 +97,7 @@ private:
     struct Region {
         int area = 0;
         int first_pixel = 0;
+        int first_row = 0, last_row = 0, first_col = 0, last_col = 0;  // its bounding box
     };
     std::optional<ObjectMask> mask_;
     std::optional<ColorTest> color_;  // kept across frames while the config asks for the same test

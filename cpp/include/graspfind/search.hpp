@@ -35,7 +35,7 @@ struct SearchCounts {
     long long edge_pixels = 0;     //!< find_edges' list
     long long far_side = 0;        //!< on the far side of its step: no farther depth just outward
     long long no_normal = 0;       //!< no gradient around it to give a normal
-    long long corner = 0;          //!< p1 not on a straight stretch of edge a pad long
+    long long corner = 0;          //!< p1's pad patch unstable: a corner, or curved past the friction cone
     long long steep_surface = 0;   //!< the surface beside it steeper than max_surface_slope
     long long hole = 0;            //!< the walk met a pixel with no reading
     long long border = 0;          //!< the walk reached the image border
@@ -45,8 +45,9 @@ struct SearchCounts {
     long long width = 0;           //!< narrower than min_width (or wider than the opening)
     long long antipodal = 0;       //!< the two edges not parallel within antipodal_tolerance
     long long friction = 0;        //!< the closing line outside a contact's friction cone
-    long long partner_corner = 0;  //!< p2 not on a straight stretch of edge a pad long
+    long long partner_corner = 0;  //!< p2's pad patch unstable: a corner, or curved past the friction cone
     long long off_object = 0;      //!< the midpoint on no object
+    long long fixture = 0;         //!< the midpoint on a region larger than max_object_size (bin walls)
     long long candidates = 0;      //!< kept
 };
 

@@ -115,7 +115,7 @@ struct Config {
     double max_opening_px = 90.0;         //!< without a camera (the report's qhigh value)
     double min_width_px = 4.0;            //!< without a camera
     double flatness_tolerance_m = 0.004;  //!< surface between contacts within this of a plane
-    double contact_length_m = 0.01;       //!< each contact's edge straight over this length (a finger pad)
+    double contact_length_m = 0.01;       //!< a pad's contact patch along the edge: normals in the cone over it
     double contact_length_px = 8.0;       //!< without a camera
     double max_surface_slope = 0.5;       //!< rad; with a camera, grasped surfaces within this of the table
     ObjectTest object_test = ObjectTest::foreground;
@@ -133,6 +133,12 @@ struct Config {
     // select
     int grasps_per_object = 2;    //!< the report takes the two best grasps of every object
     int min_object_area_px = 30;  //!< smaller connected regions are not objects
+    // A region larger than this across (its bounding box's diagonal) is a fixture, not an object:
+    // a bin's walls, a shelf, a table's edge. The largest object the user picks; by default four
+    // of the gripper's openings, which holds a cereal box standing (30 cm across, 21 cm tall)
+    // and not a tote's rim (40-60 cm).
+    double max_object_size_m = 0.4;
+    double max_object_size_px = 360.0;  //!< without a camera (4 x max_opening_px)
     // limits
     int max_pixels =
         50'000'000;  //!< pixel budget of a frame (and of a file's declared size): covers every depth camera

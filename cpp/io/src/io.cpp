@@ -186,6 +186,8 @@ const std::vector<std::pair<const char*, double Config::*>>& double_fields() {
         {"finger_pad_width_px", &Config::finger_pad_width_px},
         {"finger_thickness_px", &Config::finger_thickness_px},
         {"clearance_margin_px", &Config::clearance_margin_px},
+        {"max_object_size_m", &Config::max_object_size_m},
+        {"max_object_size_px", &Config::max_object_size_px},
     };
     return fields;
 }
