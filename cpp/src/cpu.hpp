@@ -1,6 +1,6 @@
-// Run-time dispatch to AVX2, in one place: the kernels that have an AVX2 path compile it with
-// __attribute__((target("avx2"))) under GRASPFIND_AVX2 and take it where avx2_enabled() says so;
-// everywhere else they take their scalar path, which gives the same bits.
+// Run-time dispatch to AVX2, in one place: under GRASPFIND_AVX2 the stages that have an AVX2 kernel
+// (kernels/*_avx2.cpp, compiled with -mavx2) call it where avx2_enabled() says so; everywhere else
+// they take their scalar path, which gives the same bits.
 #pragma once
 
 #include "graspfind/simd.hpp"

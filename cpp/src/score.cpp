@@ -4,10 +4,10 @@
 #include "graspfind/spatial_hash.hpp"
 
 #include "cpu.hpp"
+#include "kernels/score_avx2.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -78,7 +78,10 @@ public:
         }
         for (const std::size_t i : order) push(candidates[i]);
         for (std::size_t i = 0; i < kPadding; ++i) push(Candidate{});
+        arrays_ = {x.data(),     y.data(),       width.data(), angle.data(), jaw_x.data(),
+                   jaw_y.data(), support.data(), lo.data(),    hi.data()};
     }
+    Packed(const Packed&) = delete;  // arrays_ points into this one's vectors
 
     bool similar(std::size_t k, std::size_t m, const Similarity& s) const {
         return similar_fields(fields(k), fields(m), s);
@@ -99,10 +102,15 @@ public:
         return s;
     }
 
+    //! The arrays as the AVX2 kernel reads them (none grows after construction).
+    const kernels::PackedArrays& arrays() const { return arrays_; }
+
     std::vector<double> x, y, width, angle, jaw_x, jaw_y;
     std::vector<double> support, lo, hi;  // exact counts below 2^53
 
 private:
+    kernels::PackedArrays arrays_{};
+
     SimilarityFields fields(std::size_t k) const { return {x[k], y[k], width[k], angle[k]}; }
     void push(const Candidate& c) {
         x.push_back(c.center.x());
@@ -126,66 +134,17 @@ void add_similar_pairs_scalar(Packed& p, std::size_t k, std::size_t m_begin, std
     }
 }
 
-#ifdef GRASPFIND_AVX2
-// The same, four m at a time: each lane does similar_fields' and add's arithmetic (no FMA: AVX2
-// alone fuses nothing), and _mm256_min_pd(t, lo) is std::min(lo, t) (t < lo ? t : lo), max alike.
-// Four angles the fmod would be needed for (only angles given from outside) go the scalar way.
-__attribute__((target("avx2"))) void add_similar_pairs_avx2(Packed& p, std::size_t k, std::size_t m_begin,
-                                                            std::size_t m_end, const Similarity& s) {
-    const __m256d xk = _mm256_set1_pd(p.x[k]), yk = _mm256_set1_pd(p.y[k]);
-    const __m256d wk = _mm256_set1_pd(p.width[k]), ak = _mm256_set1_pd(p.angle[k]);
-    const __m256d jxk = _mm256_set1_pd(p.jaw_x[k]), jyk = _mm256_set1_pd(p.jaw_y[k]);
-    const __m256d r2 = _mm256_set1_pd(s.radius_px * s.radius_px), width_tol = _mm256_set1_pd(s.width_tolerance_px);
-    const __m256d angle_tol = _mm256_set1_pd(s.angle_tolerance), pi = _mm256_set1_pd(M_PI);
-    const __m256d sign = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0);
-    const __m256d inf = _mm256_set1_pd(std::numeric_limits<double>::infinity()), minus_inf = _mm256_sub_pd(sign, inf);
-    const __m256d lane = _mm256_setr_pd(0.0, 1.0, 2.0, 3.0);
-    __m256d lo_k = inf, hi_k = minus_inf, count_k = _mm256_setzero_pd();
-    for (std::size_t m = m_begin; m < m_end; m += 4) {
-        const __m256d in_run = _mm256_cmp_pd(lane, _mm256_set1_pd(static_cast<double>(m_end - m)), _CMP_LT_OQ);
-        const __m256d x = _mm256_loadu_pd(&p.x[m]), y = _mm256_loadu_pd(&p.y[m]);
-        const __m256d difference = _mm256_andnot_pd(sign, _mm256_sub_pd(ak, _mm256_loadu_pd(&p.angle[m])));
-        if (_mm256_movemask_pd(_mm256_andnot_pd(_mm256_cmp_pd(difference, pi, _CMP_LT_OQ), in_run)) != 0) {
-            add_similar_pairs_scalar(p, k, m, std::min(m + 4, m_end), s);
-            continue;
-        }
-        const __m256d dx = _mm256_sub_pd(xk, x), dy = _mm256_sub_pd(yk, y);
-        const __m256d near = _mm256_cmp_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), r2, _CMP_LE_OQ);
-        const __m256d width_off = _mm256_andnot_pd(sign, _mm256_sub_pd(wk, _mm256_loadu_pd(&p.width[m])));
-        const __m256d d = _mm256_min_pd(_mm256_sub_pd(pi, difference), difference);  // std::min(d, pi - d)
-        const __m256d similar = _mm256_and_pd(
-            _mm256_and_pd(in_run, near),
-            _mm256_and_pd(_mm256_cmp_pd(width_off, width_tol, _CMP_LE_OQ), _mm256_cmp_pd(d, angle_tol, _CMP_LE_OQ)));
-        if (_mm256_testz_pd(similar, similar)) continue;
-        // k takes in the m: (x_m - x_k) jaw_k.
-        const __m256d t =
-            _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, xk), jxk), _mm256_mul_pd(_mm256_sub_pd(y, yk), jyk));
-        lo_k = _mm256_min_pd(_mm256_blendv_pd(inf, t, similar), lo_k);
-        hi_k = _mm256_max_pd(_mm256_blendv_pd(minus_inf, t, similar), hi_k);
-        count_k = _mm256_add_pd(count_k, _mm256_and_pd(similar, one));
-        // Each m takes in k: (x_k - x_m) jaw_m.
-        const __m256d tm = _mm256_add_pd(_mm256_mul_pd(dx, _mm256_loadu_pd(&p.jaw_x[m])),
-                                         _mm256_mul_pd(dy, _mm256_loadu_pd(&p.jaw_y[m])));
-        const __m256d lo_m = _mm256_loadu_pd(&p.lo[m]), hi_m = _mm256_loadu_pd(&p.hi[m]);
-        _mm256_storeu_pd(&p.lo[m], _mm256_blendv_pd(lo_m, _mm256_min_pd(tm, lo_m), similar));
-        _mm256_storeu_pd(&p.hi[m], _mm256_blendv_pd(hi_m, _mm256_max_pd(tm, hi_m), similar));
-        _mm256_storeu_pd(&p.support[m], _mm256_add_pd(_mm256_loadu_pd(&p.support[m]), _mm256_and_pd(similar, one)));
-    }
-    alignas(32) double lo[4], hi[4], count[4];
-    _mm256_store_pd(lo, lo_k);
-    _mm256_store_pd(hi, hi_k);
-    _mm256_store_pd(count, count_k);
-    for (int i = 0; i < 4; ++i) {
-        p.lo[k] = std::min(p.lo[k], lo[i]);
-        p.hi[k] = std::max(p.hi[k], hi[i]);
-        p.support[k] += count[i];
-    }
-}
-#endif
-
 void add_similar_pairs(Packed& p, std::size_t k, std::size_t m_begin, std::size_t m_end, const Similarity& s) {
 #ifdef GRASPFIND_AVX2
-    if (avx2_enabled()) return add_similar_pairs_avx2(p, k, m_begin, m_end, s);
+    if (avx2_enabled()) {
+        // The kernel stops at four candidates whose angles need the fmod: those go the scalar way.
+        std::size_t m = m_begin;
+        while ((m = kernels::add_similar_pairs_avx2(p.arrays(), k, m, m_end, s)) < m_end) {
+            add_similar_pairs_scalar(p, k, m, std::min(m + 4, m_end), s);
+            m += 4;
+        }
+        return;
+    }
 #endif
     add_similar_pairs_scalar(p, k, m_begin, m_end, s);
 }
