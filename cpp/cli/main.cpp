@@ -91,7 +91,6 @@ int run(const Arguments& args, const CLI::App& app) {
         camera_pose = graspfind::read_pose(args.camera_pose, "--camera-pose");
     }
 
-    graspfind::check_inputs(depth.view(), rgb.view(), camera, config);
     std::vector<graspfind::Grasp> grasps = graspfind::find_grasp(depth.view(), rgb.view(), camera, config, args.n_best);
     if (camera_pose) graspfind::attach_world_poses(grasps, *camera_pose);
 

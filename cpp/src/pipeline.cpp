@@ -158,11 +158,11 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
 
 namespace {
 
-// find_candidates, with the conditioned frame it searched left in `frame` (the poses read it).
+// find_candidates on inputs its caller checked, with the conditioned frame it searched left in
+// `frame` (the poses read it).
 std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                      const Config& config, Workspace& workspace, Explanation* explanation,
                                      ConditionedFrame& frame) {
-    check_inputs(depth, rgb, camera, config);
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
     find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
@@ -196,16 +196,14 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
 
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config, Workspace& workspace, Explanation* explanation) {
+    check_inputs(depth, rgb, camera, config);
     ConditionedFrame frame;
     return candidates_of(depth, rgb, camera, config, workspace, explanation, frame);
 }
 
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best, Workspace& workspace, Explanation* explanation) {
-    if (n_best < 1) {
-        check_inputs(depth, rgb, camera, config);
-        throw std::invalid_argument("n_best: must be at least 1, got " + std::to_string(n_best));
-    }
+    check_inputs(depth, rgb, camera, config);  // the one check of a call; n_best is select_best's to check
     if (explanation) *explanation = Explanation{};
     ConditionedFrame frame;
     std::vector<Candidate> candidates = candidates_of(depth, rgb, camera, config, workspace, explanation, frame);

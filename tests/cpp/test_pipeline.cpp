@@ -131,6 +131,16 @@ TEST(FindGrasp, RejectsANonPositiveNBest) {
     }
 }
 
+TEST(FindGrasp, NamesABadInputBeforeABadNBest) {
+    std::vector<float> d(20 * 10, 0.5f);
+    std::vector<std::uint8_t> rgb(20 * 11 * 3, 0);
+    expect_invalid([&] { find_grasp(view_of(d, 10, 20), view_of(rgb, 11, 20), std::nullopt, Config{}, 0); },
+                   "rgb: shape (11, 20) does not match depth (10, 20)");
+    // With no grasp to select on all-invalid depth, n_best is still checked.
+    std::vector<float> holes(20 * 10, 0.0f);
+    expect_invalid([&] { find_grasp(view_of(holes, 10, 20), RgbView{}, std::nullopt, Config{}, 0); }, "n_best");
+}
+
 TEST(FindGrasp, RejectsThresholdsOutOfRangeNamingTheField) {
     std::vector<float> d(20 * 10, 0.5f);
     auto run = [&](const Config& c) { find_grasp(view_of(d, 10, 20), RgbView{}, std::nullopt, c, 6); };
