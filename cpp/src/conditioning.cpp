@@ -86,7 +86,7 @@ NoiseEstimate estimate_noise(const DepthView& depth) {
     return noise;
 }
 
-int fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
+FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
     const int rows = depth.rows, cols = depth.cols;
     const auto index = [cols](int r, int c) {
         return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
@@ -107,7 +107,7 @@ int fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>
             holes += valid ? 0 : 1;
         }
     }
-    if (holes == 0) return 0;
+    if (holes == 0) return {};
     // A run of holes from `first` to `last` (inclusive; `step` apart in memory) bounded by the
     // readings `before` and `after` takes the farther reading wherever it is the shortest yet.
     const auto fill_run = [&](std::size_t first, std::size_t step, int length, float before, float after) {
@@ -156,7 +156,7 @@ int fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>
     }
     int filled = 0;
     for (const int length : run) filled += (length != 0 && length != INT_MAX) ? 1 : 0;
-    return filled;
+    return {holes, filled};
 }
 
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,

@@ -85,12 +85,11 @@ bool all_valid(const DepthView& depth) {
     return true;
 }
 
-long long count_valid(const DepthView& depth) {
-    long long n = 0;
-    for (int r = 0; r < depth.rows; ++r) {
-        for (int c = 0; c < depth.cols; ++c) n += valid_depth(depth.at(r, c)) ? 1 : 0;
-    }
-    return n;
+// The candidates' distinct objects (numbered 1..n by the search).
+int object_count(const std::vector<Candidate>& candidates) {
+    int most = 0;
+    for (const Candidate& c : candidates) most = std::max(most, c.object_id);
+    return most;
 }
 
 // A contact must be on a measured surface: where holes were filled, the candidates with a contact
@@ -107,22 +106,11 @@ void drop_contacts_on_holes(std::vector<Candidate>& candidates, const DepthView&
         counts->hole += dropped;
         counts->candidates -= dropped;
     }
-    std::vector<int> number;
-    for (Candidate& c : candidates) {
-        if (static_cast<std::size_t>(c.object_id) >= number.size())
-            number.resize(static_cast<std::size_t>(c.object_id) + 1, 0);
-    }
+    std::vector<int> number(static_cast<std::size_t>(object_count(candidates)) + 1, 0);
     for (const Candidate& c : candidates) number[static_cast<std::size_t>(c.object_id)] = 1;
     int next = 0;
     for (int& n : number) n = n ? ++next : 0;
     for (Candidate& c : candidates) c.object_id = number[static_cast<std::size_t>(c.object_id)];
-}
-
-// The candidates' distinct objects (numbered 1..n by the search).
-int object_count(const std::vector<Candidate>& candidates) {
-    int most = 0;
-    for (const Candidate& c : candidates) most = std::max(most, c.object_id);
-    return most;
 }
 
 }  // namespace
@@ -137,9 +125,17 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
     frame.support = fit_support_plane(depth, std::max(config.foreground_min_height_m / 2.0, 2.5 * sigma));
     frame.config = adapted_to_noise(config, sigma);
     const bool smooth = sigma > kSmoothAboveSigmaM;
-    if (all_valid(depth) && !smooth) return frame;  // a clean frame: read as it is, to the bit
-
-    frame.filled_pixels = fill_holes(depth, workspace.conditioned, workspace.hole_runs);
+    // A clean, quiet frame is read as it is, to the bit: all_valid's scan is its one pass. Any other
+    // is copied by fill_holes, whose pass counts the readings too (a noisy frame is not scanned
+    // first, one with holes only up to its first hole).
+    const long long pixels = static_cast<long long>(depth.rows) * depth.cols;
+    if (!smooth && all_valid(depth)) {
+        frame.valid_pixels = pixels;
+        return frame;
+    }
+    const FilledHoles holes = fill_holes(depth, workspace.conditioned, workspace.hole_runs);
+    frame.valid_pixels = pixels - holes.holes;
+    frame.filled_pixels = holes.filled;
     const DepthView conditioned = view_of(workspace.conditioned, depth.rows, depth.cols);
     if (smooth) {
         find_edges(conditioned, static_cast<float>(frame.config.edge_threshold), workspace.edges);
@@ -168,18 +164,16 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
     find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support);
-    // The slope test reads the plane only with a camera (support_plane_for's rule).
-    const SupportPlane none;
-    const SupportPlane& for_search = camera ? frame.support : none;
+    // The search reads the plane only with a camera: that rule is its own (search_pairs).
     SearchCounts* counts = explanation ? &explanation->search : nullptr;
     std::vector<Candidate> candidates =
-        search_pairs(frame.depth, workspace.edges, workspace.gradient, workspace.objects, camera, used, for_search,
+        search_pairs(frame.depth, workspace.edges, workspace.gradient, workspace.objects, camera, used, frame.support,
                      counts, blend_px_for(frame.noise));
     if (frame.filled_pixels > 0) drop_contacts_on_holes(candidates, depth, counts);
     if (explanation) {
         Explanation& e = *explanation;
         e.pixels = static_cast<long long>(depth.rows) * depth.cols;
-        e.valid_pixels = count_valid(depth);
+        e.valid_pixels = frame.valid_pixels;
         e.filled_pixels = frame.filled_pixels;
         e.smoothed = frame.smoothed;
         e.noise = frame.noise;

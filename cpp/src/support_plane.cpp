@@ -30,11 +30,12 @@ bool inlier(const Eigen::Vector3d& p, const Sample& s, double tolerance_m) {
     return w > 0.0 && std::abs(1.0 / w - s.z) <= tolerance_m;
 }
 
-}  // namespace
-
+//! The spacing of fit_support_plane's sample grid: about 1500 pixels over the image.
 int support_grid_step(int rows, int cols) {
     return std::max(1, static_cast<int>(std::sqrt(static_cast<double>(rows) * cols / 1500.0)));
 }
+
+}  // namespace
 
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     const int step = support_grid_step(depth.rows, depth.cols);

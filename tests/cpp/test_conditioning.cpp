@@ -60,7 +60,9 @@ TEST(FillHoles, AShadowBesideAStepTakesTheFarSidesDepthSoTheNearFaceEndsInAStep)
     }
     std::vector<float> out;
     std::vector<int> run;
-    EXPECT_EQ(fill_holes(s.depth_view(), out, run), 4 * s.rows);
+    const FilledHoles holes = fill_holes(s.depth_view(), out, run);
+    EXPECT_EQ(holes.holes, 4 * s.rows);
+    EXPECT_EQ(holes.filled, 4 * s.rows);
     const auto at = [&](int u, int v) { return out[static_cast<std::size_t>(v * s.cols + u)]; };
     EXPECT_FLOAT_EQ(at(100, 60), 0.55f);  // the near face's last reading stays
     for (int u = 101; u < 105; ++u) EXPECT_FLOAT_EQ(at(u, 60), 0.6f) << u;
@@ -75,7 +77,9 @@ TEST(FillHoles, TakesTheShorterRunAndLeavesHolesThatReachTheBorder) {
     for (int u = 0; u < 12; ++u) at(u, 9) = kNoReading;  // the last row: every run reaches the border
     std::vector<float> out;
     std::vector<int> run;
-    EXPECT_EQ(fill_holes(view_of(d, 10, 12), out, run), 6);
+    const FilledHoles holes = fill_holes(view_of(d, 10, 12), out, run);
+    EXPECT_EQ(holes.holes, 6 + 12);  // the strip and the last row
+    EXPECT_EQ(holes.filled, 6);
     const auto filled = [&](int u, int v) { return out[static_cast<std::size_t>(v * 12 + u)]; };
     EXPECT_FLOAT_EQ(filled(5, 4), 1.0f);  // max(0.9, 1.0), along the row
     EXPECT_FLOAT_EQ(filled(5, 5), 1.2f);  // max(1.0, 1.2)
@@ -87,7 +91,9 @@ TEST(FillHoles, AFrameWithoutHolesIsCopiedExactly) {
     const Scene s = one_box();
     std::vector<float> out;
     std::vector<int> run;
-    EXPECT_EQ(fill_holes(s.depth_view(), out, run), 0);
+    const FilledHoles holes = fill_holes(s.depth_view(), out, run);
+    EXPECT_EQ(holes.holes, 0);
+    EXPECT_EQ(holes.filled, 0);
     EXPECT_EQ(out, s.depth);
 }
 
@@ -220,6 +226,12 @@ TEST(Explanation, SaysWhichStageEmptiedTheResult) {
     EXPECT_TRUE(find_grasp(view_of(table, 40, 50), RgbView{}, std::nullopt, Config{}, 6, workspace, &why).empty());
     EXPECT_EQ(why.emptied_by(), "edges");
     EXPECT_EQ(why.valid_pixels, 2000);
+    for (int v = 10; v < 13; ++v) {
+        for (int u = 20; u < 24; ++u) table[static_cast<std::size_t>(v * 50 + u)] = 0.0f;
+    }
+    find_grasp(view_of(table, 40, 50), RgbView{}, std::nullopt, Config{}, 6, workspace, &why);
+    EXPECT_EQ(why.valid_pixels, 2000 - 12);
+    EXPECT_EQ(why.filled_pixels, 12);
 
     Scene wide;  // wider than the 90 px opening: every walk is too wide
     wide.boxes.push_back(Box{80.0, 60.0, 120.0, 100.0});

@@ -48,8 +48,13 @@ struct NoiseEstimate {
 NoiseEstimate estimate_noise(const DepthView& depth);
 
 // A copy of `depth` as float32 metres (no reading: 0) with its interior holes filled as above,
-// into `out` (rows * cols, C order). `run` is scratch. Returns how many pixels were filled.
-int fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run);
+// into `out` (rows * cols, C order). `run` is scratch. Returns the pixels without a reading and
+// how many of them were filled.
+struct FilledHoles {
+    int holes = 0;
+    int filled = 0;
+};
+FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run);
 
 // Averages each valid pixel of `depth` (float32, C order, rows x cols, no reading: 0) over the
 // valid pixels of its (2 radius + 1)^2 window, except within `radius` of an edge pixel (`edges`,

@@ -46,6 +46,7 @@ struct ConditionedFrame {
     SupportPlane support;
     NoiseEstimate noise;
     Config config;
+    long long valid_pixels = 0;  //!< the given depth's pixels with a reading
     int filled_pixels = 0;
     bool smoothed = false;
 };

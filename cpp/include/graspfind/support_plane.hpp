@@ -13,9 +13,6 @@ struct SupportPlane {
     double depth_at(double u, double v) const { return 1.0 / (a * u + b * v + c); }
 };
 
-//! The spacing of fit_support_plane's sample grid: about 1500 pixels over the image.
-int support_grid_step(int rows, int cols);
-
 // RANSAC (adaptive stopping, at most 200 draws) over a grid of ~1500 valid pixels with a fixed seed (the same frame
 // always gives the same plane), inliers within `tolerance_m` of depth, then least squares on them. found = false when
 // fewer than 3 valid pixels or no plane explains a quarter of the sample.
