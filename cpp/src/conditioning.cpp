@@ -86,31 +86,21 @@ NoiseEstimate estimate_noise(const DepthView& depth) {
     return noise;
 }
 
-FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
-    const int rows = depth.rows, cols = depth.cols;
-    const auto index = [cols](int r, int c) {
+namespace {
+
+// fill_holes' planes, rows x cols in C order: the copy, and for each pixel 0 where it has a reading,
+// else the length of the shortest bounded run of holes through it so far (INT_MAX: none yet).
+struct HolePlanes {
+    std::vector<float>& out;
+    std::vector<int>& run;
+    int rows, cols;
+
+    std::size_t index(int r, int c) const {
         return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
-    };
-    out.resize(index(rows, 0));
-    run.resize(index(rows, 0));  // 0: a reading; else the shortest bounded run through the hole (INT_MAX: none)
-    int holes = 0;
-    const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
-    for (int r = 0; r < rows; ++r) {
-        const float* row = float_rows ? depth.row<float>(r) : nullptr;
-        float* o = out.data() + index(r, 0);
-        int* n = run.data() + index(r, 0);
-        for (int c = 0; c < cols; ++c) {  // without a branch on the reading: holes come at random
-            const double z = float_rows ? static_cast<double>(row[c]) : depth.at(r, c);
-            const bool valid = valid_depth(z);
-            o[c] = valid ? static_cast<float>(z) : 0.0f;
-            n[c] = valid ? 0 : INT_MAX;
-            holes += valid ? 0 : 1;
-        }
     }
-    if (holes == 0) return {};
-    // A run of holes from `first` to `last` (inclusive; `step` apart in memory) bounded by the
-    // readings `before` and `after` takes the farther reading wherever it is the shortest yet.
-    const auto fill_run = [&](std::size_t first, std::size_t step, int length, float before, float after) {
+    // A run of `length` holes from `first` (`step` apart in memory) bounded by the readings
+    // `before` and `after` takes the farther reading wherever it is the shortest yet.
+    void fill_run(std::size_t first, std::size_t step, int length, float before, float after) {
         const float far = std::max(before, after);
         for (int j = 0; j < length; ++j) {
             const std::size_t at = first + static_cast<std::size_t>(j) * step;
@@ -119,41 +109,78 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
                 out[at] = far;
             }
         }
-    };
-    for (int r = 0; r < rows; ++r) {
-        for (int c = 0; c < cols;) {
-            if (run[index(r, c)] == 0) {
+    }
+};
+
+// The copy, each hole marked: returns how many pixels have no reading.
+int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
+    int holes = 0;
+    const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
+    for (int r = 0; r < p.rows; ++r) {
+        const float* row = float_rows ? depth.row<float>(r) : nullptr;
+        float* o = p.out.data() + p.index(r, 0);
+        int* n = p.run.data() + p.index(r, 0);
+        for (int c = 0; c < p.cols; ++c) {  // without a branch on the reading: holes come at random
+            const double z = float_rows ? static_cast<double>(row[c]) : depth.at(r, c);
+            const bool valid = valid_depth(z);
+            o[c] = valid ? static_cast<float>(z) : 0.0f;
+            n[c] = valid ? 0 : INT_MAX;
+            holes += valid ? 0 : 1;
+        }
+    }
+    return holes;
+}
+
+void fill_row_runs(HolePlanes& p) {
+    for (int r = 0; r < p.rows; ++r) {
+        for (int c = 0; c < p.cols;) {
+            if (p.run[p.index(r, c)] == 0) {
                 ++c;
                 continue;
             }
             const int start = c;
-            while (c < cols && run[index(r, c)] != 0) ++c;
-            if (start > 0 && c < cols) {  // a run that reaches the border has no far side known
-                fill_run(index(r, start), 1, c - start, out[index(r, start - 1)], out[index(r, c)]);
+            while (c < p.cols && p.run[p.index(r, c)] != 0) ++c;
+            if (start > 0 && c < p.cols) {  // a run that reaches the border has no far side known
+                p.fill_run(p.index(r, start), 1, c - start, p.out[p.index(r, start - 1)], p.out[p.index(r, c)]);
             }
         }
     }
-    // The columns in blocks of 16 read row by row (a cache line a row, not a line a pixel), each
-    // column's open run kept: its first row, -1 where none is open, -2 before its first reading.
+}
+
+// The columns in blocks of 16 read row by row (a cache line a row, not a line a pixel), each
+// column's open run kept: its first row, -1 where none is open, -2 before its first reading.
+void fill_column_runs(HolePlanes& p) {
     constexpr int kBlock = 16;
-    for (int c0 = 0; c0 < cols; c0 += kBlock) {
-        const int width = std::min(kBlock, cols - c0);
+    for (int c0 = 0; c0 < p.cols; c0 += kBlock) {
+        const int width = std::min(kBlock, p.cols - c0);
         int start[kBlock];
         std::fill(start, start + kBlock, -2);
-        for (int r = 0; r < rows; ++r) {
+        for (int r = 0; r < p.rows; ++r) {
             for (int k = 0; k < width; ++k) {
                 const int c = c0 + k;
-                if (run[index(r, c)] != 0) {
+                if (p.run[p.index(r, c)] != 0) {
                     if (start[k] == -1) start[k] = r;
                     continue;
                 }
                 if (start[k] >= 0)
-                    fill_run(index(start[k], c), static_cast<std::size_t>(cols), r - start[k],
-                             out[index(start[k] - 1, c)], out[index(r, c)]);
+                    p.fill_run(p.index(start[k], c), static_cast<std::size_t>(p.cols), r - start[k],
+                               p.out[p.index(start[k] - 1, c)], p.out[p.index(r, c)]);
                 start[k] = -1;
             }
         }
     }
+}
+
+}  // namespace
+
+FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
+    HolePlanes planes{out, run, depth.rows, depth.cols};
+    out.resize(planes.index(depth.rows, 0));
+    run.resize(planes.index(depth.rows, 0));
+    const int holes = copy_marking_holes(depth, planes);
+    if (holes == 0) return {};
+    fill_row_runs(planes);
+    fill_column_runs(planes);
     int filled = 0;
     for (const int length : run) filled += (length != 0 && length != INT_MAX) ? 1 : 0;
     return {holes, filled};

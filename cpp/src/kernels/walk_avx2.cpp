@@ -46,7 +46,9 @@ inline __m256d round_to_int4(__m256d x) {
 // before it, each of which stayed on the surface (else the walk ended there), so its sums are the
 // running sums of the steps before it in the block, each in the scalar order. Each lane then does
 // the scalar arithmetic, operation for operation (no FMA: AVX2 alone fuses nothing), and the first
-// lane that leaves the surface decides as the scalar loop would.
+// lane that leaves the surface decides as the scalar loop would. One function of some 70 lines:
+// the broadcast constants and the four running sums stay in registers across the loop, and the
+// end-of-walk block after it runs once a walk.
 template <bool kAlongU>
 WalkEnd walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
     const auto* base = static_cast<const float*>(depth.data);
