@@ -138,8 +138,9 @@ void add_similar_pairs(Packed& p, std::size_t k, std::size_t m_begin, std::size_
 #ifdef GRASPFIND_AVX2
     if (avx2_enabled()) {
         // The kernel stops at four candidates whose angles need the fmod: those go the scalar way.
+        const kernels::SimilarityBounds bounds{s.radius_px, s.width_tolerance_px, s.angle_tolerance};
         std::size_t m = m_begin;
-        while ((m = kernels::add_similar_pairs_avx2(p.arrays(), k, m, m_end, s)) < m_end) {
+        while ((m = kernels::add_similar_pairs_avx2(p.arrays(), k, m, m_end, bounds)) < m_end) {
             add_similar_pairs_scalar(p, k, m, std::min(m + 4, m_end), s);
             m += 4;
         }

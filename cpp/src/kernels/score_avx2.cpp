@@ -1,14 +1,12 @@
 // The similarity scoring's AVX2 kernel (score.cpp keeps the scalar reference and the dispatch):
 // compiled with -mavx2, and run only where avx2_enabled(). It reads and writes raw arrays only
-// (no std::min, no numeric_limits), so this file instantiates no inline function it shares with
-// the scalar files.
+// (no std::min, no numeric_limits, no Eigen header), so this file instantiates no inline function
+// it shares with the scalar files.
 #include "score_avx2.hpp"
-
-#include "graspfind/score.hpp"
 
 #include "../cpu.hpp"
 
-#include <cmath>
+#include <cmath>  // M_PI
 
 #ifdef GRASPFIND_AVX2
 namespace graspfind::kernels {
@@ -17,7 +15,7 @@ namespace graspfind::kernels {
 // and _mm256_min_pd(t, lo) is std::min(lo, t) (t < lo ? t : lo), max alike. k's own sums gather in
 // registers and join p's at the end: a count, a min and a max, which no order changes.
 std::size_t add_similar_pairs_avx2(const PackedArrays& p, std::size_t k, std::size_t m_begin, std::size_t m_end,
-                                   const Similarity& s) {
+                                   const SimilarityBounds& s) {
     const __m256d xk = _mm256_set1_pd(p.x[k]), yk = _mm256_set1_pd(p.y[k]);
     const __m256d wk = _mm256_set1_pd(p.width[k]), ak = _mm256_set1_pd(p.angle[k]);
     const __m256d jxk = _mm256_set1_pd(p.jaw_x[k]), jyk = _mm256_set1_pd(p.jaw_y[k]);

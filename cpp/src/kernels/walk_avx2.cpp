@@ -1,12 +1,10 @@
 // The walk's AVX2 kernel (walk.cpp keeps the scalar reference and the dispatch): compiled with
-// -mavx2, and run only where avx2_enabled().
+// -mavx2, and run only where avx2_enabled(). It calls none of the scalar files' inline functions
+// (valid_depth, round_to_int, std::abs): a copy compiled here could be the one the linker keeps.
 #include "walk_avx2.hpp"
-
-#include "graspfind/depth.hpp"
 
 #include "../cpu.hpp"
 
-#include <cmath>
 #include <cstdint>
 
 #ifdef GRASPFIND_AVX2
@@ -39,6 +37,11 @@ inline __m256d round_to_int4(__m256d x) {
     const __m256d up = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(0.5), _CMP_GE_OQ), one);
     const __m256d down = _mm256_and_pd(_mm256_cmp_pd(fraction, _mm256_set1_pd(-0.5), _CMP_LE_OQ), one);
     return _mm256_sub_pd(_mm256_add_pd(truncated, up), down);
+}
+
+//! walk.hpp's round_to_int on one value, by round_to_int4 (whole and under 2^31: the cast is exact).
+inline int round_to_int1(double x) {
+    return static_cast<int>(_mm256_cvtsd_f64(round_to_int4(_mm256_set1_pd(x))));
 }
 
 // Four steps at a time, with every step inside the image and float rows whose element offsets
@@ -110,13 +113,14 @@ WalkEnd walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
         _mm_store_si128(reinterpret_cast<__m128i*>(us), _mm256_cvttpd_epi32(u));
         _mm_store_si128(reinterpret_cast<__m128i*>(vs), _mm256_cvttpd_epi32(v));
         const int step = k0 + lane;
-        if (!valid_depth(zs[lane])) return WalkEnd::hole;
-        if (std::abs(zs[lane] - ps[lane]) <= w.tolerance_m) return WalkEnd::too_long;  // on past the maximum opening
+        // The lane's own tests (valid_depth, |z - predicted| <= tolerance) read from their masks.
+        if ((_mm256_movemask_pd(valid) >> lane & 1) == 0) return WalkEnd::hole;
+        if (_mm256_movemask_pd(on_surface) >> lane & 1) return WalkEnd::too_long;  // on past the maximum opening
         if (zs[lane] < ps[lane]) return WalkEnd::in_front;
         fell = {step, us[lane], vs[lane], w.c, w.r};
         if (step > 1) {
-            fell.last_u = lane > 0 ? us[lane - 1] : round_to_int(w.c + w.su * (step - 1));
-            fell.last_v = lane > 0 ? vs[lane - 1] : round_to_int(w.r + w.sv * (step - 1));
+            fell.last_u = lane > 0 ? us[lane - 1] : round_to_int1(w.c + w.su * (step - 1));
+            fell.last_v = lane > 0 ? vs[lane - 1] : round_to_int1(w.r + w.sv * (step - 1));
         }
         return WalkEnd::fell;
     }
