@@ -479,20 +479,31 @@ def test_max_pixels_sets_the_budget(files):
     expect_bad_input(files["png"], "--max-pixels", 0, names="--max-pixels")
 
 
+def run_with_address_space(limit_mib, *args):
+    """The CLI under RLIMIT_AS = limit_mib, set in a Python wrapper that then execs it. One malloc
+    arena, so that the address space the CLI reserves does not depend on its threads' timing."""
+    code = (
+        "import os, resource, sys; limit = int(sys.argv[1]) << 20; "
+        "resource.setrlimit(resource.RLIMIT_AS, (limit, limit)); os.execv(sys.argv[2], sys.argv[2:])"
+    )
+    env = {**os.environ, "MALLOC_ARENA_MAX": "1"}
+    command = [sys.executable, "-c", code, str(limit_mib), CLI, *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, timeout=60, env=env)
+
+
 def test_running_out_of_memory_is_exit_status_3_with_one_line(tmp_path):
-    # A legal 2000 x 2000 frame under an address-space limit too small to hold its working copies.
-    depth = tmp_path / "big.npy"
-    np.save(depth, np.full((3000, 3000), 0.6, np.float32))
-    limit = "import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[1]), int(sys.argv[1])))"
-    baseline = run_measured("--help")[1]
-    for extra_mib in (40, 60, 80):
-        budget = int((baseline * 3 + extra_mib) * 2**20)  # virtual size runs well above resident
-        code = f"{limit}; import os; os.execv(sys.argv[2], sys.argv[2:])"
-        result = subprocess.run(
-            [sys.executable, "-c", code, str(budget), CLI, str(depth)], capture_output=True, text=True, timeout=60
-        )
-        if result.returncode == 3:
-            assert result.stderr.startswith("graspfind_cli: out of memory"), result.stderr
-            assert len(result.stderr.splitlines()) == 1
-            return
-    pytest.skip(f"no address-space limit tried made graspfind_cli run out of memory (last exit {result.returncode})")
+    # The least address space (to 4 MiB) in which the CLI loads and runs a tiny frame, found by
+    # bisection, then a legal 3000 x 3000 frame (36 MB, about 300 MB of working planes) with 64 MiB
+    # more: it cannot fit, whatever the libraries' own size on this machine.
+    tiny, big = tmp_path / "tiny.npy", tmp_path / "big.npy"
+    np.save(tiny, np.full((8, 8), 0.6, np.float32))
+    np.save(big, np.full((3000, 3000), 0.6, np.float32))
+    low, high = 16, 4096  # MiB: fails, runs
+    assert run_with_address_space(high, tiny).returncode == 0
+    while high - low > 4:
+        mid = (low + high) // 2
+        low, high = (low, mid) if run_with_address_space(mid, tiny).returncode == 0 else (mid, high)
+    result = run_with_address_space(high + 64, big)
+    assert result.returncode == 3, (high, result.returncode, result.stderr)
+    assert result.stderr.startswith("graspfind_cli: out of memory"), result.stderr
+    assert len(result.stderr.splitlines()) == 1, result.stderr

@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 namespace graspfind::io_detail {
 
@@ -16,12 +15,15 @@ void require_file(const std::string& path) {
 }
 
 std::string read_bytes(const std::string& path) {
-    require_file(path);
+    // Sized from the file, in one allocation: `out << in.rdbuf()` swallowed std::bad_alloc as a
+    // short read, so a large frame under memory pressure came out as a truncated file (exit 2).
+    const std::uint64_t size = file_size(path);
     std::ifstream in(path, std::ios::binary);
-    std::ostringstream out;
-    out << in.rdbuf();
-    if (in.bad()) fail(path, "cannot be read");
-    return out.str();
+    if (!in) fail(path, "cannot be opened for reading");
+    std::string out(static_cast<std::size_t>(size), '\0');
+    in.read(out.data(), static_cast<std::streamsize>(size));
+    if (in.bad() || in.gcount() != static_cast<std::streamsize>(size)) fail(path, "cannot be read");
+    return out;
 }
 
 std::string read_at(const std::string& path, std::uint64_t offset, std::size_t count) {

@@ -18,7 +18,8 @@ namespace graspfind::io_detail {
 // Throws "PATH: no such file" / "PATH: is not a regular file" / "PATH: cannot be opened for reading".
 void require_file(const std::string& path);
 
-// The whole file; the errors of require_file, or "PATH: cannot be read".
+// The whole file, read in one allocation (out of memory is std::bad_alloc); the errors of
+// require_file, or "PATH: cannot be read".
 std::string read_bytes(const std::string& path);
 
 // At most `count` bytes from `offset` (fewer at the end of the file), never more: header parsers
