@@ -624,19 +624,30 @@ TEST(PixelBudget, APngBombIsRefusedBeforeDecodingNamingItsSizeAndTheBudget) {
 
 TEST(PixelBudget, ALargeImageOfAlmostNothingIsADecompressionBomb) {
     TempDir dir;
-    // 25 megapixels, inside the budget, but 50 MB of 16-bit pixels from a file of about 1 KB.
+    // 25 megapixels, inside the budget, but 50 MB of 16-bit pixels and 1.1 GB of work from a file of about 1 KB.
     const std::string path = dir.write("bomb.png", png_declaring(5000, 5000, 16, 0, std::string(1000, '\0')));
     const std::string e = error_of([&] { read_depth(path); });
-    EXPECT_EQ(
-        e.rfind(path + ": PNG declares 5000 x 5000 pixels, 47 MiB decoded from a file of 1033 bytes: refused as a "
-                       "decompression bomb",
-                0),
-        0u)
+    EXPECT_EQ(e.rfind(path + ": PNG declares 5000 x 5000 pixels, 1096 MiB to decode and search from a file of 1033 "
+                             "bytes: refused as a decompression bomb",
+                      0),
+              0u)
         << e;
-    // The same declared size in a file a sixteenth of it is fine (as far as the header goes).
-    ImageHeader h{"PNG", 5000, 5000, 50'000'000};
-    EXPECT_EQ(error_of([&] { check_image_budget(h, 50'000'000 / 16, Config{}.max_pixels, "x.png"); }), "");
-    EXPECT_NE(error_of([&] { check_image_budget(h, 50'000'000 / 16 - 1000, Config{}.max_pixels, "x.png"); }), "");
+    // The same declared size in a file of a 128th of that is fine (as far as the header goes).
+    const ImageHeader h{"PNG", 5000, 5000, 50'000'000};
+    const std::uint64_t needs = 50'000'000 + 25'000'000 * depth_work_bytes_per_pixel;
+    const auto check = [&](std::uint64_t file_bytes, std::uint64_t work) {
+        return error_of([&] { check_image_budget(h, file_bytes, Config{}.max_pixels, "x.png", work); });
+    };
+    EXPECT_EQ(check(needs / bomb_ratio, depth_work_bytes_per_pixel), "");
+    EXPECT_NE(check(needs / bomb_ratio - 1000, depth_work_bytes_per_pixel), "");
+    // As colour it needs only the RGB copy besides decoding.
+    EXPECT_EQ(check((50'000'000 + 25'000'000 * rgb_work_bytes_per_pixel) / bomb_ratio, rgb_work_bytes_per_pixel), "");
+    // Under the floor, any file size passes: a 1920 x 1200 16-bit PNG from 100 bytes.
+    EXPECT_EQ(error_of([&] {
+                  check_image_budget({"PNG", 1920, 1200, 1920 * 1200 * 2}, 100, Config{}.max_pixels, "x.png",
+                                     depth_work_bytes_per_pixel);
+              }),
+              "");
 }
 
 TEST(PixelBudget, TiffNpyAndTilesAreCountedToo) {

@@ -5,16 +5,12 @@ a 200 x 160 image. Files are written with numpy alone (PNG and TIFF by hand), so
 package is needed.
 """
 
-import io
 import json
 import os
 import shutil
 import struct
 import subprocess
 import sys
-import tempfile
-import time
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -381,88 +377,13 @@ def test_command_line_parse_errors():
     expect_bad_input("a.png", "--no-such-option", names="--no-such-option")
 
 
-# ---- hostile files: the pixel budget, bounded memory and time (issue 17) --------------------
+# ---- the pixel budget and out of memory (issue 17; the hostile files: test_hostile_files.py) -----
 
 
 def png_declaring(width, height, body=b""):
     """A 16-bit grey PNG signature and IHDR declaring width x height, then `body` (CRCs left 0)."""
     ihdr = struct.pack(">II", width, height) + bytes([16, 0, 0, 0, 0])
     return b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + b"IHDR" + ihdr + b"\0\0\0\0" + body
-
-
-def zeros_png(width, height):
-    """A complete, valid 16-bit grey PNG of zeros, compressed row by row (a real decompression bomb)."""
-    packer = zlib.compressobj(9)
-    row = bytes(1 + 2 * width)
-    idat = b"".join(packer.compress(row) for _ in range(height)) + packer.flush()
-
-    def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-
-    ihdr = struct.pack(">II", width, height) + bytes([16, 0, 0, 0, 0])
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
-
-
-def run_measured(*args):
-    """(completed run, peak resident MiB of the CLI's process, seconds). GNU time reports the peak of
-    the process it starts itself: a child forked straight from pytest counts pytest's own pages
-    (hundreds of MB once Ray and pybullet are loaded) until it execs."""
-    start = time.monotonic()
-    with tempfile.NamedTemporaryFile("r") as peak:
-        result = subprocess.run(
-            ["/usr/bin/time", "-f", "%M", "-o", peak.name, CLI, *map(str, args)], capture_output=True, text=True
-        )
-        peak_kib = int(peak.read().split()[-1])
-    seconds = time.monotonic() - start
-    return result, peak_kib / 1024, seconds
-
-
-def npy_header_declaring(shape):
-    out = io.BytesIO()
-    np.lib.format.write_array_header_1_0(out, {"descr": "<f4", "fortran_order": False, "shape": shape})
-    return out.getvalue()
-
-
-def hostile_files(folder):
-    small = zeros_png(2400, 2400)  # 5.8 megapixels, 11.5 MB decoded from a few KB: just inside the bomb rule
-    npy = io.BytesIO()
-    np.save(npy, np.zeros((200, 300), np.float32))
-    tiff = write_float_tiff(folder / "ok.tiff", np.zeros((200, 300), np.float32)).read_bytes()
-    files = {
-        "bomb_20000.png": zeros_png(20000, 20000)
-        if os.environ.get("GRASPFIND_FULL_BOMBS")
-        else png_declaring(20000, 20000),
-        "bomb_32767.png": png_declaring(32767, 32767, bytes(1000)),
-        "zeros_2400.png": small,
-        "bomb_4000.png": zeros_png(4000, 4000),
-        "truncated.png": small[: len(small) // 2],
-        "truncated.tiff": tiff[:300],
-        "bomb_32767.tiff": b"II*\0"
-        + struct.pack("<IH", 8, 2)
-        + struct.pack("<HHII", 256, 4, 1, 32767)
-        + struct.pack("<HHII", 257, 4, 1, 32767)
-        + b"\0\0\0\0",
-        "truncated.npy": npy.getvalue()[:-100],
-        "bomb_30000.npy": npy_header_declaring((30000, 30000)) + bytes(100),
-    }
-    for name, data in files.items():
-        (folder / name).write_bytes(data)
-    return [folder / name for name in files]
-
-
-def test_no_hostile_file_under_1_mb_makes_the_cli_use_more_than_200_mb(tmp_path):
-    for path in hostile_files(tmp_path):
-        assert path.stat().st_size < 1 << 20, path
-        result, peak_mib, seconds = run_measured(path)
-        size = path.stat().st_size
-        print(f"{path.name:18s} {size:8d} bytes  exit {result.returncode}  peak {peak_mib:6.1f} MiB  {seconds:5.2f} s")
-        assert peak_mib < 200, (path, peak_mib)
-        if path.name == "zeros_2400.png":  # inside the budget and the bomb rule: decoded, and empty
-            assert result.returncode == 0 and json.loads(result.stdout)["grasps"] == [], result.stderr
-            continue
-        assert result.returncode == 2, (path, result.stderr)
-        lines = result.stderr.splitlines()
-        assert len(lines) == 1 and str(path) in lines[0], result.stderr
 
 
 def test_a_file_over_the_pixel_budget_names_its_size_and_the_budget(tmp_path):

@@ -201,17 +201,19 @@ ImageHeader read_image_header(const std::string& path) {
 }
 
 void check_image_budget(const ImageHeader& header, std::uint64_t file_bytes, long long max_pixels,
-                        const std::string& path) {
+                        const std::string& path, std::uint64_t work_bytes_per_pixel) {
     const std::uint64_t pixels = times(header.width, header.height);
     if (max_pixels < 0 || pixels > static_cast<std::uint64_t>(max_pixels)) {
         fail(path, header.format + " declares " + std::to_string(header.width) + " x " + std::to_string(header.height) +
                        " = " + std::to_string(pixels) + " pixels, over the pixel budget of " +
                        std::to_string(max_pixels) + " (max_pixels, --max-pixels)");
     }
+    const std::uint64_t work = times(pixels, work_bytes_per_pixel);
+    const std::uint64_t needs = std::min(UINT64_MAX - work, header.decoded_bytes) + work;
     const std::uint64_t allowed = std::max(bomb_floor_bytes, times(bomb_ratio, file_bytes));
-    if (header.decoded_bytes > allowed) {
+    if (needs > allowed) {
         fail(path, header.format + " declares " + std::to_string(header.width) + " x " + std::to_string(header.height) +
-                       " pixels, " + std::to_string(header.decoded_bytes >> 20) + " MiB decoded from a file of " +
+                       " pixels, " + std::to_string(needs >> 20) + " MiB to decode and search from a file of " +
                        std::to_string(file_bytes) + " bytes: refused as a decompression bomb (over " +
                        std::to_string(bomb_ratio) + " times the file above " + std::to_string(bomb_floor_bytes >> 20) +
                        " MiB; save such a frame uncompressed, as .npy)");

@@ -51,8 +51,8 @@ bool is_npy(const std::string& path) {
 }
 
 // The header against the pixel budget and the bomb rule, before any decoding or allocation.
-void check_declared_size(const std::string& path, long long max_pixels) {
-    check_image_budget(read_image_header(path), io_detail::file_size(path), max_pixels, path);
+void check_declared_size(const std::string& path, long long max_pixels, std::uint64_t work_bytes_per_pixel) {
+    check_image_budget(read_image_header(path), io_detail::file_size(path), max_pixels, path, work_bytes_per_pixel);
 }
 
 // libpng prints its own "libpng error: ..." to stderr before OpenCV gives up on a corrupt file;
@@ -245,7 +245,7 @@ RgbView RgbImage::view() const {
 }
 
 DepthImage read_depth(const std::string& path, std::optional<double> depth_scale, long long max_pixels) {
-    check_declared_size(path, max_pixels);
+    check_declared_size(path, max_pixels, depth_work_bytes_per_pixel);
     setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);  // read once, at OpenCV's first EXR decode
     if (is_npy(path)) return parse_npy(read_bytes(path), path, depth_scale);
 
@@ -273,7 +273,7 @@ DepthImage read_depth(const std::string& path, std::optional<double> depth_scale
 }
 
 RgbImage read_rgb(const std::string& path, long long max_pixels) {
-    check_declared_size(path, max_pixels);
+    check_declared_size(path, max_pixels, rgb_work_bytes_per_pixel);
     if (is_npy(path)) return parse_npy_rgb(read_bytes(path), path);
     const cv::Mat image = imread_or_fail(path, "an 8-bit PNG or JPEG");
     if (image.depth() != CV_8U) fail(path, depth_name(image.depth()) + " image, rgb must be 8 bits a channel");

@@ -26,18 +26,27 @@ struct ImageHeader {
 // a header that is truncated or malformed.
 ImageHeader read_image_header(const std::string& path);
 
-// A compressed file may decode to at most max(bomb_floor_bytes, bomb_ratio x its own size). Real
-// depth and colour frames do not compress 16-fold (sensor noise), and every frame under 12 MiB
-// decoded (a 16-bit depth image of 6 megapixels) passes whatever its size: what is refused is a
-// large image of almost nothing, a decompression bomb. Uncompressed files (.npy) always pass.
-// 12 MiB because the CLI's peak is about 25 bytes a pixel: a file under 1 MB stays under 200 MB.
-constexpr std::uint64_t bomb_floor_bytes = std::uint64_t{12} << 20;
-constexpr std::uint64_t bomb_ratio = 16;
+// What graspfind allocates for a file's pixels beyond decoding them. As depth: find_grasp's
+// planes, at most 40 bytes a pixel (README, "Peak memory"; tests/python/test_memory.py), and the
+// float32 copy of 16-bit depth. As colour: the RGB copy of OpenCV's BGR.
+constexpr std::uint64_t depth_work_bytes_per_pixel = 44;
+constexpr std::uint64_t rgb_work_bytes_per_pixel = 3;
+
+// The decompression-bomb rule: a file may make graspfind allocate (decoding it, then the work
+// above) at most max(bomb_floor_bytes, bomb_ratio x its own size). So a file under 1 MiB never
+// takes graspfind_cli (about 55 MB at rest) over 200 MB, and a larger one at most about 128 times
+// its size. Every depth frame up to 2.5 megapixels passes whatever its size; a larger 16-bit PNG
+// must not compress more than 5.6-fold (sensor depth does not: noise), a larger float TIFF or
+// EXR not more than about 10-fold. What is refused is a large image of almost nothing (save
+// such a frame as .npy, whose size is its data's: it always passes).
+constexpr std::uint64_t bomb_floor_bytes = std::uint64_t{128} << 20;
+constexpr std::uint64_t bomb_ratio = 128;
 
 // Throws std::invalid_argument starting with `path` when the header declares more than
-// max_pixels pixels (the pixel budget, Config::max_pixels), or decodes to more than the rule
-// above allows for a file of `file_bytes`.
+// max_pixels pixels (the pixel budget, Config::max_pixels), or makes graspfind allocate more than
+// the rule above allows for a file of `file_bytes`, `work_bytes_per_pixel` being the work beyond
+// decoding (depth_work_bytes_per_pixel or rgb_work_bytes_per_pixel).
 void check_image_budget(const ImageHeader& header, std::uint64_t file_bytes, long long max_pixels,
-                        const std::string& path);
+                        const std::string& path, std::uint64_t work_bytes_per_pixel);
 
 }  // namespace graspfind
