@@ -8,8 +8,9 @@ The frames: a table and three boxes, 640 x 480 or 3840 x 2160, with or without R
 through a sensor model of graspfind.sim.sensors (made once, saved as .npy). find_grasp: each case
 in a fresh Python process that loads the frame, resets its peak resident memory (VmHWM, by
 /proc/self/clear_refs), calls find_grasp once (the first call allocates the thread's Workspace)
-and reports VmHWM - VmRSS before the call. graspfind_cli: GNU time's peak of the CLI on a file of the frame, less its peak on an
-8 x 8 frame. tests/python/test_memory.py asserts the bound on the same cases.
+and reports VmHWM - VmRSS before the call. graspfind_cli: GNU time's peak of the CLI on a file of
+the frame, less its peak on an 8 x 8 frame. tests/python/test_memory.py asserts the bound on the
+same cases.
 """
 
 from __future__ import annotations
