@@ -38,6 +38,7 @@ endfunction()
 
 graspfind_fuzzer(fuzz_find_grasp graspfind::core)
 
-# The .npy and JSON readers live in the graspfind_io library (cpp/io).
+# The .npy, JSON and image-header readers live in the graspfind_io library (cpp/io).
 graspfind_fuzzer(fuzz_npy graspfind::io)
 graspfind_fuzzer(fuzz_json graspfind::io)
+graspfind_fuzzer(fuzz_image_header graspfind::io)

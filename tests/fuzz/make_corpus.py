@@ -3,9 +3,11 @@
 fuzz_find_grasp's byte layout is described at the top of fuzz_find_grasp.cpp.
 """
 
+import importlib.util
 import io
 import json
 import pathlib
+import zlib
 
 import numpy as np
 
@@ -72,6 +74,43 @@ def npy_header(shape, descr="<f4"):
     return out.getvalue()
 
 
+def hostile_module():
+    """bench/hostile_files.py (bench/ is no package)."""
+    spec = importlib.util.spec_from_file_location("hostile_files", HERE.parents[1] / "bench" / "hostile_files.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def hostile_files(max_bytes=16384):
+    """Its files (bombs, truncated files, corrupt headers) that fit the fuzzers' -max_len: {name: bytes}."""
+    return {name: data for name, (data, _) in hostile_module().hostile_files().items() if len(data) <= max_bytes}
+
+
+def image_header_seeds():
+    """The hostile PNG, JPEG, TIFF and .npy files, and small valid ones inside the target's
+    64 x 64 budget, so that the readers decode them too."""
+    h = hostile_module()
+    ramp = (np.arange(48, dtype=np.uint16) + 600).reshape(6, 8)
+    png16 = b"".join(b"\0" + row.astype(">u2").tobytes() for row in ramp)
+    rgb8 = b"".join(b"\0" + bytes([200, 100, 20] * 8) for _ in range(6))
+    seeds = {name.replace(".", "_"): data for name, data in hostile_files().items()}
+    seeds["valid_u2_6x8_npy"] = npy(ramp)
+    seeds["valid_16bit_6x8_png"] = h.png_declaring(
+        8, 6, h.png_chunk(b"IDAT", zlib.compress(png16)) + h.png_chunk(b"IEND", b"")
+    )
+    seeds["valid_rgb_6x8_png"] = h.png_declaring(
+        8, 6, h.png_chunk(b"IDAT", zlib.compress(rgb8)) + h.png_chunk(b"IEND", b""), bit_depth=8, colour_type=2
+    )
+    seeds["valid_float_6x8_tiff"] = h.tiff_declaring(8, 6, extra=(ramp / 1000.0).astype("<f4").tobytes())
+    return seeds
+
+
+def npy_hostile_seeds():
+    """The hostile .npy files (bombs, truncated, corrupt dicts) for fuzz_npy."""
+    return {"hostile_" + name[: -len(".npy")]: data for name, data in hostile_files().items() if name.endswith(".npy")}
+
+
 def json_seeds():
     return {
         "camera": json.dumps({"fx": 600.0, "fy": 600.0, "cx": 319.5, "cy": 239.5}),
@@ -93,7 +132,12 @@ def json_seeds():
 
 
 def main():
-    targets = {"fuzz_find_grasp": find_grasp_seeds(), "fuzz_npy": npy_seeds(), "fuzz_json": json_seeds()}
+    targets = {
+        "fuzz_find_grasp": find_grasp_seeds(),
+        "fuzz_npy": {**npy_seeds(), **npy_hostile_seeds()},
+        "fuzz_json": json_seeds(),
+        "fuzz_image_header": image_header_seeds(),
+    }
     for target, seeds in targets.items():
         folder = HERE / "corpus" / target
         folder.mkdir(parents=True, exist_ok=True)
