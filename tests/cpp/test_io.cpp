@@ -632,16 +632,17 @@ TEST(PixelBudget, ALargeImageOfAlmostNothingIsADecompressionBomb) {
                       0),
               0u)
         << e;
-    // The same declared size in a file of a 128th of that is fine (as far as the header goes).
+    // The same declared size in a file of a bomb_ratio-th of that is fine (as far as the header goes).
     const ImageHeader h{"PNG", 5000, 5000, 50'000'000};
     const std::uint64_t needs = 50'000'000 + 25'000'000 * depth_work_bytes_per_pixel;
+    const auto file_for = [](std::uint64_t bytes) { return (bytes + bomb_ratio - 1) / bomb_ratio; };  // the least
     const auto check = [&](std::uint64_t file_bytes, std::uint64_t work) {
         return error_of([&] { check_image_budget(h, file_bytes, Config{}.max_pixels, "x.png", work); });
     };
-    EXPECT_EQ(check(needs / bomb_ratio, depth_work_bytes_per_pixel), "");
-    EXPECT_NE(check(needs / bomb_ratio - 1000, depth_work_bytes_per_pixel), "");
+    EXPECT_EQ(check(file_for(needs), depth_work_bytes_per_pixel), "");
+    EXPECT_NE(check(file_for(needs) - 1000, depth_work_bytes_per_pixel), "");
     // As colour it needs only the RGB copy besides decoding.
-    EXPECT_EQ(check((50'000'000 + 25'000'000 * rgb_work_bytes_per_pixel) / bomb_ratio, rgb_work_bytes_per_pixel), "");
+    EXPECT_EQ(check(file_for(50'000'000 + 25'000'000 * rgb_work_bytes_per_pixel), rgb_work_bytes_per_pixel), "");
     // Under the floor, any file size passes: a 1920 x 1200 16-bit PNG from 100 bytes.
     EXPECT_EQ(error_of([&] {
                   check_image_budget({"PNG", 1920, 1200, 1920 * 1200 * 2}, 100, Config{}.max_pixels, "x.png",

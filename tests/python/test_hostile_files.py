@@ -63,3 +63,17 @@ def test_the_full_20000_x_20000_png_of_zeros_is_refused_before_decoding(tmp_path
     assert (result.returncode, len(result.stderr.splitlines())) == (2, 1), result.stderr
     assert "over the pixel budget of 50000000" in result.stderr
     assert peak_mb < 200
+
+
+def test_a_large_rgb_inside_the_bomb_rule_keeps_the_cli_under_200_mb(folder, tmp_path):
+    # 19.2 megapixels of one colour, just inside the rule's 112 MiB (6 bytes a pixel: OpenCV's BGR
+    # and the RGB copy), decoded before its size is found not to match the 120 x 160 depth.
+    cv2 = pytest.importorskip("cv2")
+    import numpy as np
+
+    rgb = tmp_path / "rgb.jpg"
+    cv2.imwrite(str(rgb), np.full((4000, 4800, 3), 128, np.uint8), [cv2.IMWRITE_JPEG_QUALITY, 50])
+    assert rgb.stat().st_size < 1_000_000
+    result, peak_mb, _ = hostile.run_measured(CLI, folder / "valid_box.tiff", rgb)
+    assert result.returncode == 2 and "rgb shape (4000, 4800) does not match depth" in result.stderr, result.stderr
+    assert peak_mb < 200, peak_mb

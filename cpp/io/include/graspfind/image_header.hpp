@@ -33,14 +33,15 @@ constexpr std::uint64_t depth_work_bytes_per_pixel = 44;
 constexpr std::uint64_t rgb_work_bytes_per_pixel = 3;
 
 // The decompression-bomb rule: a file may make graspfind allocate (decoding it, then the work
-// above) at most max(bomb_floor_bytes, bomb_ratio x its own size). So a file under 1 MiB never
-// takes graspfind_cli (about 55 MB at rest) over 200 MB, and a larger one at most about 128 times
-// its size. Every depth frame up to 2.5 megapixels passes whatever its size; a larger 16-bit PNG
-// must not compress more than 5.6-fold (sensor depth does not: noise), a larger float TIFF or
-// EXR not more than about 10-fold. What is refused is a large image of almost nothing (save
-// such a frame as .npy, whose size is its data's: it always passes).
-constexpr std::uint64_t bomb_floor_bytes = std::uint64_t{128} << 20;
-constexpr std::uint64_t bomb_ratio = 128;
+// above) at most max(bomb_floor_bytes, bomb_ratio x its own size), so a file under 1 MiB at most
+// 112 MiB: with graspfind_cli's 52 MB at rest and its 16 MiB constant that is under 200 MB (a
+// 16-bit PNG of 2.5 megapixels measures 31 bytes a pixel, not 46; a colour image's 6 are exact).
+// Every depth frame up to 2.5 megapixels passes whatever its size; a larger 16-bit PNG must not
+// compress more than 4.9-fold (sensor depth does not: noise), a larger float TIFF or EXR not more
+// than about 9-fold. What is refused is a large image of almost nothing (save such a frame as
+// .npy, whose size is its data's: it always passes).
+constexpr std::uint64_t bomb_floor_bytes = std::uint64_t{112} << 20;
+constexpr std::uint64_t bomb_ratio = 112;
 
 // Throws std::invalid_argument starting with `path` when the header declares more than
 // max_pixels pixels (the pixel budget, Config::max_pixels), or makes graspfind allocate more than
