@@ -15,6 +15,7 @@ add_library(graspfind_core STATIC
   src/score.cpp
   src/select.cpp
   src/pipeline.cpp
+  src/batch.cpp
   src/units.cpp
   src/simd.cpp
 )

@@ -1,5 +1,6 @@
 // graspfind_cpp: the C++ core for Python. Converts types, checks what crosses the boundary and
 // releases the GIL; the logic stays in the core.
+#include "graspfind/batch.hpp"
 #include "graspfind/geometry.hpp"
 #include "graspfind/gradient.hpp"
 #include "graspfind/io.hpp"
@@ -202,16 +203,8 @@ void bind_explanation(py::module_& m) {
         .def_property_readonly(
             "search",
             [](const Explanation& e) {
-                const SearchCounts& s = e.search;
                 py::dict d;
-                d["edge_pixels"] = s.edge_pixels, d["far_side"] = s.far_side;
-                d["no_normal"] = s.no_normal, d["corner"] = s.corner;
-                d["steep_surface"] = s.steep_surface, d["hole"] = s.hole;
-                d["border"] = s.border, d["not_flat"] = s.not_flat;
-                d["too_wide"] = s.too_wide, d["no_opposite"] = s.no_opposite;
-                d["width"] = s.width, d["antipodal"] = s.antipodal;
-                d["friction"] = s.friction, d["partner_corner"] = s.partner_corner;
-                d["off_object"] = s.off_object, d["candidates"] = s.candidates;
+                for (const auto& [name, count] : named(e.search)) d[name] = count;
                 return d;
             },
             "the search's counts: edge pixels, each test's rejections, candidates")
@@ -410,6 +403,66 @@ py::array_t<std::uint8_t> numpy_of(const cv::Mat& rgb) {
         std::memcpy(out.mutable_data(r), rgb.ptr(r), static_cast<std::size_t>(rgb.cols) * 3);
     }
     return out;
+}
+
+// ---- batches (issue 16) ---------------------------------------------------------------------
+
+// The items of a batch argument, one a frame: a sequence (list, tuple) or an array whose first
+// axis is the frames (`frame_ndim` + 1 dimensions).
+std::vector<py::object> items_of(const py::object& obj, const char* name, int frame_ndim) {
+    if (py::isinstance<py::array>(obj)) {
+        const auto a = obj.cast<py::array>();
+        if (a.ndim() != frame_ndim + 1) {
+            throw py::value_error(std::string(name) + ": expected a sequence of frames or a " +
+                                  std::to_string(frame_ndim + 1) +
+                                  "-D array whose first axis is the frames, got shape " + shape_of(a));
+        }
+    } else if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) || !py::isinstance<py::sequence>(obj)) {
+        throw py::value_error(std::string(name) + ": expected a sequence of frames (arrays), got " +
+                              py::str(py::type::of(obj)).cast<std::string>());
+    }
+    std::vector<py::object> items;
+    for (const auto& item : obj) items.push_back(py::reinterpret_borrow<py::object>(item));
+    return items;
+}
+
+// A batch argument given once for all frames (`is_one`) or as one item (or None) per frame.
+template <typename T, typename IsOne, typename Convert>
+std::vector<std::optional<T>> per_frame(const py::object& obj, std::size_t frames, const char* name, IsOne is_one,
+                                        Convert convert) {
+    if (obj.is_none()) return std::vector<std::optional<T>>(frames);
+    if (is_one(obj)) return std::vector<std::optional<T>>(frames, convert(obj, std::string(name)));
+    const std::vector<py::object> items = items_of(obj, name, 2);
+    if (items.size() != frames) {
+        throw py::value_error(std::string(name) + ": " + std::to_string(items.size()) + " items for " +
+                              std::to_string(frames) + " frames (give one for all, or one per frame)");
+    }
+    std::vector<std::optional<T>> out(frames);
+    for (std::size_t i = 0; i < frames; ++i) {
+        if (!items[i].is_none()) out[i] = convert(items[i], std::string(name) + "[" + std::to_string(i) + "]");
+    }
+    return out;
+}
+
+// A 4x4 pose is one for all frames: a 2-D array, or a sequence whose first item is a row of numbers.
+bool is_one_pose(const py::object& obj) {
+    if (py::isinstance<py::array>(obj)) return obj.cast<py::array>().ndim() == 2;
+    if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj) || py::len(obj) == 0) return false;
+    const py::object first = obj.cast<py::sequence>()[0];
+    return py::isinstance<py::sequence>(first) && py::len(first) > 0 &&
+           !py::isinstance<py::sequence>(first.cast<py::sequence>()[0]);
+}
+
+// Runs a check of frame i, naming the frame in its error.
+template <typename Check>
+void check_frame(std::size_t i, Check check) {
+    try {
+        check();
+    } catch (const py::value_error& e) {
+        throw py::value_error("frame " + std::to_string(i) + ": " + e.what());
+    } catch (const std::invalid_argument& e) {
+        throw py::value_error("frame " + std::to_string(i) + ": " + e.what());
+    }
 }
 
 }  // namespace
@@ -731,6 +784,70 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         "camera_pose"_a = py::none(), "depth_scale"_a = py::none(),
         doc("The n_best best grasps, best first.",
             {kMetricDepthDoc, kRgbDoc, kCameraDoc, kConfigDoc, kNBestDoc, kCameraPoseDoc, kDepthScaleDoc})
+            .c_str());
+
+    m.def(
+        "find_grasp_batch",
+        [](const py::object& depths, const py::object& rgbs, const py::object& camera,
+           const std::optional<Config>& config, int n_best, const py::object& camera_pose,
+           const std::optional<double>& depth_scale, int threads) {
+            check_threads(threads);
+            const Config cfg = config_or_default(config);
+            const std::vector<py::object> depth_items = items_of(depths, "depths", 2);
+            const std::size_t n = depth_items.size();
+            std::vector<py::object> rgb_items(n, py::none());
+            if (!rgbs.is_none()) rgb_items = items_of(rgbs, "rgbs", 3);
+            if (rgb_items.size() != n) {
+                throw py::value_error("rgbs: " + std::to_string(rgb_items.size()) + " images for " + std::to_string(n) +
+                                      " depths (give one per frame, None where a frame has none)");
+            }
+            const auto cameras = per_frame<Camera>(
+                camera, n, "camera", [](const py::object& o) { return py::isinstance<Camera>(o); },
+                [](const py::object& o, const std::string& name) {
+                    if (!py::isinstance<Camera>(o)) throw py::value_error(name + ": expected a Camera or None");
+                    return o.cast<Camera>();
+                });
+            const auto poses = per_frame<Eigen::Matrix4d>(
+                camera_pose, n, "camera_pose", &is_one_pose,
+                [](const py::object& o, const std::string& name) { return matrix4_of(o, name.c_str()); });
+            // The views and conversions, built while the GIL is held; the arrays outlive them.
+            std::vector<MetricDepth> metric(n);
+            std::vector<BatchFrame> frames(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                check_frame(i, [&] {
+                    if (!py::isinstance<py::array>(depth_items[i])) {
+                        throw py::value_error("depth: expected a numpy array, got " +
+                                              py::str(py::type::of(depth_items[i])).cast<std::string>());
+                    }
+                    metric[i] = metric_depth(depth_items[i].cast<py::array>(), depth_scale, cfg);
+                    frames[i].rgb = rgb_view(rgb_items[i]);
+                });
+                frames[i].camera = cameras[i];
+                frames[i].camera_pose = poses[i];
+            }
+            std::vector<std::vector<Grasp>> results;
+            {
+                py::gil_scoped_release release;  // only core work inside: no py:: objects
+                for_each_frame(n, threads, [&](std::size_t i, Workspace&) { metric[i].convert(); });
+                for (std::size_t i = 0; i < n; ++i) frames[i].depth = metric[i].view;
+                results = find_grasp_batch(frames, cfg, n_best, threads);
+            }
+            return results;
+        },
+        "depths"_a, "rgbs"_a = py::none(), "camera"_a = py::none(), "config"_a = py::none(), "n_best"_a = 6,
+        "camera_pose"_a = py::none(), "depth_scale"_a = py::none(), "threads"_a = 1,
+        doc("find_grasp on many frames on `threads` threads (each with its own workspace, the GIL released): "
+            "a list with find_grasp's result for each frame, in input order, each exactly what find_grasp gives. "
+            "Every frame is checked before any is searched; a bad one raises ValueError starting 'frame I: '.",
+            {"depths: a sequence of depth arrays (frames may differ in size), or an (N, H, W) array; each as for "
+             "find_grasp's depth.",
+             "rgbs: None, or one rgb (or None) per frame: a sequence or an (N, H, W, 3) uint8 array.",
+             "camera: a Camera (or None) for every frame, or a sequence of one Camera (or None) per frame.", kConfigDoc,
+             kNBestDoc,
+             "camera_pose: None, one 4x4 pose for every frame, or a sequence of one (or None) per frame; as for "
+             "find_grasp.",
+             "depth_scale: as for find_grasp, one scale for every uint16 frame.",
+             "threads: how many threads, 1 to 256 (the calling thread is one of them)."})
             .c_str());
 
     m.def(

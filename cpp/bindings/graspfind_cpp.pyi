@@ -258,6 +258,16 @@ def find_grasp(
     camera_pose: npt.ArrayLike | None = None,
     depth_scale: float | None = None,
 ) -> list[Grasp]: ...
+def find_grasp_batch(
+    depths: Sequence[npt.NDArray[np.floating[Any]] | npt.NDArray[np.uint16]] | npt.NDArray[Any],
+    rgbs: Sequence[npt.NDArray[np.uint8] | None] | npt.NDArray[np.uint8] | None = None,
+    camera: Camera | Sequence[Camera | None] | None = None,
+    config: Config | None = None,
+    n_best: int = 6,
+    camera_pose: npt.ArrayLike | Sequence[npt.ArrayLike | None] | None = None,
+    depth_scale: float | None = None,
+    threads: int = 1,
+) -> list[list[Grasp]]: ...
 def find_grasp_explained(
     depth: npt.NDArray[np.floating[Any]],
     rgb: npt.NDArray[np.uint8] | None = None,

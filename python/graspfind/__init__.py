@@ -15,6 +15,7 @@ from graspfind_cpp import (
     ObjectTest,
     __version__,
     find_grasp,
+    find_grasp_batch,
     grasps_to_array,
 )
 
@@ -27,5 +28,6 @@ __all__ = [
     "ObjectTest",
     "__version__",
     "find_grasp",
+    "find_grasp_batch",
     "grasps_to_array",
 ]

@@ -24,7 +24,9 @@
 #include "graspfind/objects.hpp"
 #include "graspfind/types.hpp"
 
+#include <array>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace graspfind {
@@ -49,6 +51,26 @@ struct SearchCounts {
     long long off_object = 0;      //!< the midpoint on no object
     long long candidates = 0;      //!< kept
 };
+
+//! The counts by name, in the order above: Explanation.search (Python) and graspfind_cli --explain.
+inline std::array<std::pair<const char*, long long>, 16> named(const SearchCounts& c) {
+    return {{{"edge_pixels", c.edge_pixels},
+             {"far_side", c.far_side},
+             {"no_normal", c.no_normal},
+             {"corner", c.corner},
+             {"steep_surface", c.steep_surface},
+             {"hole", c.hole},
+             {"border", c.border},
+             {"not_flat", c.not_flat},
+             {"too_wide", c.too_wide},
+             {"no_opposite", c.no_opposite},
+             {"width", c.width},
+             {"antipodal", c.antipodal},
+             {"friction", c.friction},
+             {"partner_corner", c.partner_corner},
+             {"off_object", c.off_object},
+             {"candidates", c.candidates}}};
+}
 
 //! The report's grasp angle for a closing direction (du, dv) in pixel coordinates (v down).
 double grasp_angle(double du, double dv);
