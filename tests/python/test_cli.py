@@ -496,3 +496,170 @@ def test_running_out_of_memory_is_exit_status_3_with_one_line(tmp_path):
             assert len(result.stderr.splitlines()) == 1
             return
     pytest.skip(f"no address-space limit tried made graspfind_cli run out of memory (last exit {result.returncode})")
+
+
+# ---- many frames: a folder or a glob, one JSON line a frame (JSONL) -----------------------------
+
+
+def shifted(files, k):
+    """The scene moved k pixels right: depth in mm and RGB, so each frame's grasps differ."""
+    return np.roll(files["mm"], k, axis=1), np.roll(files["rgb_array"], k, axis=1)
+
+
+@pytest.fixture
+def folders(files):
+    """frames/depth/f0..f3.png and frames/rgb/f0..f3.png (the same stems), and the same four
+    frames beside each other as frames/mixed/fK.depth.png with fK.color.png."""
+    root = files["dir"] / "frames"
+    for sub in ("depth", "rgb", "mixed"):
+        (root / sub).mkdir(parents=True)
+    for k in range(4):
+        mm, rgb = shifted(files, 3 * k)
+        write_png(root / "depth" / f"f{k}.png", mm)
+        write_png(root / "rgb" / f"f{k}.png", rgb)
+        write_png(root / "mixed" / f"f{k}.depth.png", mm)
+        write_png(root / "mixed" / f"f{k}.color.png", rgb)
+    return root
+
+
+def json_lines(*args, status=0):
+    result = run(*args)
+    assert result.returncode == status, result.stderr
+    return [json.loads(line) for line in result.stdout.splitlines()], result.stderr
+
+
+def test_a_folder_gives_one_line_a_frame_in_name_order_each_as_for_one_frame(folders):
+    lines, stderr = json_lines(folders / "depth", folders / "rgb", *CAMERA_FLAGS)
+    assert stderr == ""
+    assert [line["source"]["depth"] for line in lines] == [str(folders / "depth" / f"f{k}.png") for k in range(4)]
+    for k, line in enumerate(lines):
+        alone = grasps_of(folders / "depth" / f"f{k}.png", folders / "rgb" / f"f{k}.png", *CAMERA_FLAGS)
+        assert line == alone
+    assert len({json.dumps(line["grasps"]) for line in lines}) == 4, "the frames must differ"
+
+
+def test_two_threads_write_the_same_lines_as_one(folders):
+    one = run(folders / "depth", folders / "rgb", "--threads", 1)
+    two = run(folders / "depth", folders / "rgb", "--threads", 2)
+    assert one.returncode == two.returncode == 0
+    assert one.stdout == two.stdout and len(one.stdout.splitlines()) == 4
+
+
+def test_an_rgb_glob_pairs_by_the_texts_under_the_stars(folders):
+    mixed = folders / "mixed"
+    lines, _ = json_lines(mixed / "*.depth.png", mixed / "*.color.png", "--threads", 2)
+    assert [(line["source"]["depth"], line["source"]["rgb"]) for line in lines] == [
+        (str(mixed / f"f{k}.depth.png"), str(mixed / f"f{k}.color.png")) for k in range(4)
+    ]
+    by_folder, _ = json_lines(folders / "depth", folders / "rgb")
+    assert [line["grasps"] for line in lines] == [line["grasps"] for line in by_folder]
+
+
+def test_a_depth_glob_without_rgb_reads_depth_alone(folders):
+    lines, _ = json_lines(folders / "mixed" / "f[02].depth.png")
+    assert [line["source"] for line in lines] == [
+        {"depth": str(folders / "mixed" / f"f{k}.depth.png"), "rgb": None, "n_best": 6} for k in (0, 2)
+    ]
+    assert all(line["grasps"] for line in lines)
+
+
+def test_a_bad_file_in_a_folder_is_one_stderr_line_an_error_line_and_exit_2(folders):
+    (folders / "depth" / "f1.png").write_bytes(b"\x89PNG\r\n\x1a\n")  # truncated
+    (folders / "depth" / "notes.txt").write_text("not a frame")  # not listed: no depth extension
+    lines, stderr = json_lines(folders / "depth", "--threads", 2, status=2)
+    assert len(lines) == 4
+    bad = str(folders / "depth" / "f1.png")
+    assert stderr.count("\n") == 1 and stderr.startswith(f"graspfind_cli: {bad}: "), stderr
+    assert lines[1]["source"]["depth"] == bad and lines[1]["error"] == stderr.strip()[len("graspfind_cli: ") :]
+    assert "grasps" not in lines[1]
+    assert all(lines[k]["grasps"] and "error" not in lines[k] for k in (0, 2, 3))
+
+
+def test_a_frame_without_an_rgb_partner_is_an_error_line(folders):
+    (folders / "rgb" / "f2.png").unlink()
+    lines, stderr = json_lines(folders / "depth", folders / "rgb", status=2)
+    partnerless = str(folders / "depth" / "f2.png")
+    assert lines[2]["error"] == f"{partnerless}: no RGB partner in {folders / 'rgb'}"
+    assert stderr.splitlines() == [f"graspfind_cli: {lines[2]['error']}"]
+    assert [bool(line.get("grasps")) for line in lines] == [True, True, False, True]
+
+
+def test_json_option_writes_the_lines_to_a_file(folders):
+    out = folders / "grasps.jsonl"
+    result = run(folders / "depth", folders / "rgb", "--json", out, "--threads", 2)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == f"4 frames written to {out} (0 with errors)\n"
+    assert out.read_text() == run(folders / "depth", folders / "rgb").stdout
+
+
+def test_an_empty_folder(tmp_path):
+    expect_bad_input(tmp_path, names=f"{tmp_path}: no depth files in the folder")
+
+
+def test_a_glob_that_matches_nothing(tmp_path):
+    expect_bad_input(tmp_path / "*.png", names=f"{tmp_path / '*.png'}: no depth files match")
+
+
+@pytest.mark.parametrize("threads", [0, 257])
+def test_threads_out_of_range(folders, threads):
+    expect_bad_input(
+        folders / "depth", "--threads", threads, names=f"--threads: must be between 1 and 256, got {threads}"
+    )
+
+
+def test_overlay_with_a_folder(folders):
+    expect_bad_input(folders / "depth", "--overlay", folders / "o.png", names="--overlay: draws one frame")
+
+
+def test_an_rgb_file_with_a_folder_of_depth(folders):
+    expect_bad_input(folders / "depth", folders / "rgb" / "f0.png", names="rgb: ")
+
+
+def test_an_rgb_glob_with_other_wildcards_than_stars(folders):
+    mixed = folders / "mixed"
+    expect_bad_input(mixed / "f?.depth.png", mixed / "f?.color.png", names="'*' wildcards only")
+
+
+# ---- --explain --------------------------------------------------------------------------------
+
+
+def test_explain_adds_the_explanation_and_prints_its_summary(files):
+    gf = pytest.importorskip("graspfind_cpp")
+    result = run(files["png"], files["rgb"], *CAMERA_FLAGS, "--explain")
+    assert result.returncode == 0, result.stderr
+    explanation = json.loads(result.stdout)["explanation"]
+    camera = gf.Camera(fx=CAMERA["fx"], fy=CAMERA["fy"], cx=CAMERA["cx"], cy=CAMERA["cy"])
+    grasps, expected = gf.find_grasp_explained(files["mm"] / 1000.0, files["rgb_array"], camera=camera)
+    assert explanation["search"] == expected.search and explanation["search"]["candidates"] > 0
+    assert explanation["grasps"] == len(grasps) == expected.grasps > 0
+    assert explanation["objects"] == expected.objects == 2
+    assert explanation["pixels"] == explanation["valid_pixels"] == ROWS * COLS
+    assert explanation["thresholds"] == {
+        "edge_threshold": expected.edge_threshold,
+        "flatness_tolerance_m": expected.flatness_tolerance_m,
+        "foreground_min_height_m": expected.foreground_min_height_m,
+    }
+    assert explanation["noise"]["sigma_1m"] == expected.noise.sigma_1m
+    assert explanation["emptied_by"] is None
+    assert explanation["summary"] == expected.summary()
+    assert result.stderr == expected.summary() + "\n"
+
+
+def test_without_explain_there_is_no_explanation(files):
+    assert "explanation" not in grasps_of(files["png"])
+
+
+def test_explain_names_the_stage_that_emptied_a_frame_of_holes(files):
+    holes = write_png(files["dir"] / "holes.png", np.zeros((ROWS, COLS), np.uint16))
+    result = run(holes, "--explain")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["grasps"] == [] and out["explanation"]["emptied_by"] == "depth"
+    assert out["explanation"]["valid_pixels"] == 0
+    assert "(emptied by the depth stage)" in result.stderr
+
+
+def test_explain_in_a_folder_run_is_in_every_line(folders):
+    lines, stderr = json_lines(folders / "depth", "--explain", "--threads", 2)
+    assert stderr == ""
+    assert all(line["explanation"]["grasps"] == len(line["grasps"]) > 0 for line in lines)
