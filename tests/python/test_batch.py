@@ -1,6 +1,6 @@
 """find_grasp_batch: many frames on several threads give exactly find_grasp's results, in order.
 
-The frames are synthetic tables with boxes (noisy, with dropouts, of different sizes and dtypes),
+The frames are synthetic tables with boxes (noisy or clean, with dropouts, of different sizes and dtypes),
 so every conditioning path runs; bad frames are refused by index before any work.
 """
 
@@ -11,29 +11,16 @@ import graspfind_cpp as gf
 import numpy as np
 import pytest
 
-COLOURS = [(220, 30, 30), (240, 140, 20), (230, 220, 40)]
-
-
-def frame(seed, h=240, w=320, noise=0.0005):
-    """A table at 0.9 m with 3-5 coloured boxes, its RGB and a camera."""
-    rng = np.random.default_rng(seed)
-    depth = (0.9 + rng.normal(0.0, noise, (h, w))).astype(np.float32)
-    rgb = np.full((h, w, 3), 110, np.uint8)
-    for i in range(int(rng.integers(3, 6))):
-        bh, bw = (int(x) for x in rng.integers(18, 50, 2))
-        r0, c0 = int(rng.integers(0, h - bh)), int(rng.integers(0, w - bw))
-        depth[r0 : r0 + bh, c0 : c0 + bw] -= rng.uniform(0.03, 0.08)
-        rgb[r0 : r0 + bh, c0 : c0 + bw] = COLOURS[i % 3]
-    depth[rng.random((h, w)) < 0.002] = np.nan  # sensor dropouts
-    camera = gf.Camera(fx=600.0, fy=600.0, cx=(w - 1) / 2, cy=(h - 1) / 2)
-    return depth, rgb, camera
+from test_threads import frame  # a noisy table with 3-5 boxes and dropouts, a camera
 
 
 @pytest.fixture(scope="module")
 def frames():
-    """Eight frames of three sizes, clean and noisy, one float64 and one a strided slice."""
+    """Eight frames of three sizes, noisy and clean (depth rounded to centimetres), one float64
+    and one a strided slice."""
     sizes = [(240, 320), (180, 200), (120, 160)]
-    out = [frame(seed, *sizes[seed % 3], noise=0.0005 if seed % 2 else 0.0) for seed in range(8)]
+    out = [frame(seed, *sizes[seed % 3]) for seed in range(8)]
+    out = [(d if seed % 2 else np.round(d, 2), rgb, cam) for seed, (d, rgb, cam) in enumerate(out)]
     depth, rgb, camera = out[3]
     out[3] = (depth.astype(np.float64), rgb, camera)
     big_depth, big_rgb, _ = frame(99, 240, 320)
