@@ -17,6 +17,7 @@ add_executable(graspfind_tests
   test_normals.cpp
   test_poses.cpp
   test_units.cpp
+  test_batch.cpp
 )
 target_link_libraries(graspfind_tests PRIVATE graspfind::core GTest::gtest GTest::gtest_main)
 # cpp/src too: the walk is an internal unit of the search, tested on its own.

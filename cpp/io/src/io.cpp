@@ -246,7 +246,10 @@ RgbView RgbImage::view() const {
 
 DepthImage read_depth(const std::string& path, std::optional<double> depth_scale, long long max_pixels) {
     check_declared_size(path, max_pixels);
-    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);  // read once, at OpenCV's first EXR decode
+    // Read once, at OpenCV's first EXR decode. Set once too: setenv beside another thread's getenv
+    // (graspfind_cli --threads reads frames on several) is a data race; a static's initialisation is not.
+    static const bool exr_enabled = setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0) == 0;
+    (void)exr_enabled;
     if (is_npy(path)) return parse_npy(read_bytes(path), path, depth_scale);
 
     const cv::Mat image = imread_or_fail(path, "16-bit PNG in millimetres, float TIFF/EXR in metres, or .npy");
