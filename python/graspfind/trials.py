@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .sim import Scene, TrialWorld
+from .sim.gripper import MAX_OPENING_M
 from .sim.objects import EVERYDAY_KINDS, EverydayScene
 from .stats import figures
 
@@ -153,10 +154,10 @@ class SceneTrials:
             return int(seg[v, u])
         return None
 
-    def trial(self, pose_world):
-        key = np.round(np.asarray(pose_world, dtype=float), 9).tobytes()
+    def trial(self, pose_world, opening_m=MAX_OPENING_M):
+        key = (np.round(np.asarray(pose_world, dtype=float), 9).tobytes(), round(float(opening_m), 9))
         if key not in self._cache:
-            self._cache[key] = self.world.run(pose_world)
+            self._cache[key] = self.world.run(pose_world, opening_m=opening_m)
         return self._cache[key]
 
     def run(self, config=None, n_best=6):
@@ -185,7 +186,7 @@ class SceneTrials:
         trials = []
         for rank, grasp in enumerate(grasps):
             pose = world_pose(grasp, frame.camera_pose_world)
-            result = self.trial(pose)
+            result = self.trial(pose, trial_opening_m(grasp))
             trials.append(
                 {
                     "rank": rank,
@@ -209,6 +210,9 @@ class SceneTrials:
                     "held": result.held,
                     "insertion_m": result.insertion_m,
                     "opening_m": result.opening_m,
+                    "pre_grasp_opening_m": result.pre_grasp_opening_m,
+                    "closing_depth_m": float(grasp.closing_depth_m),
+                    "clearance_passed": bool(grasp.clearance_passed),
                 }
             )
         self.seconds.update(detect=detected - start, trials=time.perf_counter() - detected)
@@ -232,6 +236,15 @@ class SceneTrials:
             ],
             "trials": trials,
         }
+
+
+def trial_opening_m(grasp):
+    """How far the trial's jaws open before they descend: the grasp's pre-grasp opening (the
+    clearance stage's), as a user's gripper opens, at most the gripper's maximum; the maximum
+    when the grasp has none (found without a camera)."""
+    if grasp.pre_grasp_opening_m is None:
+        return MAX_OPENING_M
+    return min(float(grasp.pre_grasp_opening_m), MAX_OPENING_M)
 
 
 def scene_record(spec, config_json=None, n_best=6, q="qhigh", sensor=None):

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from graspfind.sim import Scene, TrialWorld, block_grasp_pose
-from graspfind.sim.gripper import LIFT_M
-from graspfind.trials import SCENE_KINDS, render_scene, scene_specs
+from graspfind.sim.gripper import LIFT_M, MAX_OPENING_M
+from graspfind.trials import SCENE_KINDS, SceneTrials, render_scene, scene_spec, scene_specs, trial_opening_m
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +80,7 @@ def test_grasp_with_its_centre_6_cm_off_the_block_fails(cube_world, cubes):
 
 
 def test_fingers_opened_narrower_than_the_block_fail(cube_world, cubes):
-    result = cube_world.run(block_grasp_pose(cubes[0]), max_half_opening_m=0.02)
+    result = cube_world.run(block_grasp_pose(cubes[0]), opening_m=0.04)
     assert not result.success
     assert result.insertion_m < 0.005  # the pads landed on the top face
 
@@ -204,6 +204,64 @@ def test_each_outcome_names_its_reason(cube_world, cubes):
     direction = away / np.linalg.norm(away) if np.linalg.norm(away) > 0 else np.array([1.0, 0.0])
     held = cube_world.run(block_grasp_pose(obj))
     missed = cube_world.run(block_grasp_pose(obj, offset_m=tuple(0.5 * direction)))  # over the bare table
-    blocked = cube_world.run(block_grasp_pose(obj), max_half_opening_m=0.02)
+    blocked = cube_world.run(block_grasp_pose(obj), opening_m=0.04)
     assert (held.reason, missed.reason, blocked.reason) == ("held", "nothing lifted", "approach blocked")
     assert {held.reason, missed.reason, blocked.reason} <= set(TRIAL_REASONS)
+
+
+# ---- the jaws open to the grasp's pre-grasp opening ---------------------------------------------
+
+
+@pytest.mark.parametrize("opening_m", [0.03, 0.065, MAX_OPENING_M])
+def test_the_fingers_are_apart_by_the_asked_opening_before_the_descent(cube_world, cubes, opening_m):
+    result = cube_world.run(block_grasp_pose(cubes[0]), opening_m=opening_m)
+    assert result.pre_grasp_opening_m == pytest.approx(opening_m, abs=0.0005)
+
+
+@pytest.mark.parametrize("opening_m", [0.0, -0.01, MAX_OPENING_M + 0.001, float("nan")])
+def test_an_opening_the_gripper_cannot_make_is_named(cube_world, opening_m):
+    with pytest.raises(ValueError, match="opening_m"):
+        cube_world.run(np.eye(4), opening_m=opening_m)
+
+
+def test_scene_trials_open_the_jaws_to_each_grasps_pre_grasp_opening():
+    import graspfind_cpp as gf
+
+    with SceneTrials(scene_spec(0, seed=0)) as scene:  # the UR5's three cubes
+        record = scene.run(n_best=6)
+        f = scene.frame
+        grasps = gf.find_grasp(f.depth, f.rgb, camera=f.intrinsics.to_camera(), n_best=len(record["trials"]))
+    assert len(grasps) == len(record["trials"]) >= 6
+    for g, t in zip(grasps, record["trials"]):
+        assert g.pre_grasp_opening_m < MAX_OPENING_M - 0.02  # 5 cm cubes: clearly not the full opening
+        assert t["pre_grasp_opening_m"] == pytest.approx(g.pre_grasp_opening_m, abs=0.0005)
+        assert (t["clearance_passed"], t["closing_depth_m"]) == (g.clearance_passed, g.closing_depth_m)
+    assert sum(t["success"] for t in record["trials"][:6]) >= 5
+
+
+def test_a_grasp_without_a_pre_grasp_opening_opens_fully():
+    import graspfind_cpp as gf
+
+    with Scene(seed=0) as scene:
+        frame = scene.render("qhigh")
+    with_camera = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=1)
+    without = gf.find_grasp(frame.depth, frame.rgb, n_best=1)
+    assert without[0].pre_grasp_opening_m is None and trial_opening_m(without[0]) == MAX_OPENING_M
+    assert trial_opening_m(with_camera[0]) == pytest.approx(with_camera[0].pre_grasp_opening_m)
+
+
+def test_quaternion_xyzw_is_pybullets_order_for_the_trial_poses():
+    """TrialWorld orients bodies with gf.quaternion_xyzw: pybullet must read it back as the same
+    rotation, also at the half turns of top-down grasps (w = 0)."""
+    import graspfind_cpp as gf
+    import pybullet as p
+
+    rng = np.random.default_rng(0)
+    rotations = [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0]), np.eye(3)]
+    for _ in range(50):
+        q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+        q = q @ np.diag(np.sign(np.diag(r)))
+        rotations.append(q if np.linalg.det(q) > 0 else -q)
+    for R in rotations:
+        back = np.reshape(p.getMatrixFromQuaternion(gf.quaternion_xyzw(R).tolist()), (3, 3))
+        np.testing.assert_allclose(back, R, atol=1e-12)

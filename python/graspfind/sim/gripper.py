@@ -10,7 +10,9 @@ position-controlled with a force limit (CLOSING_FORCE_N each), so the grip force
 Sequence of one trial, for a grasp pose in the world (x the closing direction, z the approach,
 origin at the contacts' 3-D midpoint on the top face, as graspfind.evaluate.world_pose gives it):
 
-1. open to the maximum and place the gripper PRE_GRASP_M above the grasp along its approach axis;
+1. open to the trial's opening (the grasp's pre-grasp opening, Grasp.pre_grasp_opening_m, when
+   graspfind.trials runs it; the maximum when the grasp has none) and place the gripper PRE_GRASP_M
+   above the grasp along its approach axis;
 2. move down along the approach axis until the fingertips are INSERTION_DEPTH_M past the grasp's
    origin, or stop where the gripper first touches anything (as deep as fits);
 3. close with the bounded force, lift by LIFT_M straight up, hold for HOLD_S.
@@ -84,6 +86,7 @@ class TrialResult:
     held: bool  # both fingers touch it at the end
     insertion_m: float  # how far past the grasp's origin the fingertips got, metres
     opening_m: float  # between the pad faces at the end of the hold
+    pre_grasp_opening_m: float = MAX_OPENING_M  # between the pad faces before the descent, as measured
 
     @property
     def reason(self) -> str:
@@ -96,18 +99,12 @@ class TrialResult:
         return "slipped" if self.held else "dropped"
 
 
-def _rotation_matrix_to_quaternion(R):
-    """(x, y, z, w) of a rotation matrix, pybullet's order."""
-    R = np.asarray(R, dtype=float)
-    w = np.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
-    x = np.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2
-    y = np.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2
-    z = np.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2
-    x = np.copysign(x, R[2, 1] - R[1, 2])
-    y = np.copysign(y, R[0, 2] - R[2, 0])
-    z = np.copysign(z, R[1, 0] - R[0, 1])
-    q = np.array([x, y, z, w])
-    return (q / np.linalg.norm(q)).tolist()
+def _quaternion(R):
+    """(x, y, z, w) of a rotation matrix, pybullet's order: graspfind_cpp's quaternion_xyzw, which
+    stays exact at half turns (imported here so the rest of sim works without it)."""
+    import graspfind_cpp
+
+    return graspfind_cpp.quaternion_xyzw(np.asarray(R, dtype=float)).tolist()
 
 
 def _orthonormal(R):
@@ -176,7 +173,7 @@ class TrialWorld(DirectClient):
                 obj.size_m,
                 BLOCK_MASS_KG,
                 list(obj.pose_world[:3, 3]),
-                _rotation_matrix_to_quaternion(obj.pose_world[:3, :3]),
+                _quaternion(obj.pose_world[:3, :3]),
                 BLOCK_FRICTION,
                 [1, 0.5, 0, 1],
             )
@@ -293,25 +290,30 @@ class TrialWorld(DirectClient):
     def _opening_m(self):
         return sum(p.getJointState(self.gripper_id, link, physicsClientId=self.client)[0] for link in (0, 1))
 
-    def run(self, grasp_pose_world, insertion_depth_m=INSERTION_DEPTH_M, max_half_opening_m=MAX_OPENING_M / 2):
+    def run(self, grasp_pose_world, insertion_depth_m=INSERTION_DEPTH_M, opening_m=MAX_OPENING_M):
         """Executes the grasp (a 4x4 world pose) from a fresh copy of the scene; see the module doc.
 
-        max_half_opening_m lets a test open the fingers less than the maximum.
+        opening_m: between the pad faces before the descent, in (0, MAX_OPENING_M] (a grasp's
+        pre_grasp_opening_m, as a user's gripper opens; the default opens fully).
         """
         T = np.asarray(grasp_pose_world, dtype=float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise ValueError(f"grasp_pose_world: expected a finite 4x4 pose, got shape {T.shape}")
+        if not 0.0 < opening_m <= MAX_OPENING_M:
+            raise ValueError(f"opening_m: expected a value in (0, {MAX_OPENING_M}] m, got {opening_m}")
+        half_opening_m = opening_m / 2
         R = _orthonormal(T[:3, :3])
         approach, origin = R[:, 2], T[:3, 3]
-        orientation = _rotation_matrix_to_quaternion(R)
+        orientation = _quaternion(R)
         self._build()
         start = origin - approach * PRE_GRASP_M
         self._build_gripper(start.tolist(), orientation)
-        self._set_fingers(max_half_opening_m)
+        self._set_fingers(half_opening_m)
         for finger_link in (0, 1):
-            p.resetJointState(self.gripper_id, finger_link, max_half_opening_m, physicsClientId=self.client)
+            p.resetJointState(self.gripper_id, finger_link, half_opening_m, physicsClientId=self.client)
         self._step(SETTLE_S)
         z0 = self._object_z()
+        pre_grasp_opening_m = self._opening_m()
 
         # Down along the approach axis in small steps; stop at the first touch.
         travel = PRE_GRASP_M + insertion_depth_m
@@ -353,6 +355,7 @@ class TrialWorld(DirectClient):
             held=bool(held),
             insertion_m=float(insertion_m),
             opening_m=float(self._opening_m()),
+            pre_grasp_opening_m=float(pre_grasp_opening_m),
         )
 
 
