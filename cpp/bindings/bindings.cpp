@@ -253,7 +253,13 @@ void bind_candidate_fields(Class& cls) {
         .def_property_readonly(
             "p2", [](const T& c) { return pair(c.p2); }, "second contact (u, v)")
         .def_readonly("depth", &T::depth, "metres at the centre")
-        .def_readonly("object_id", &T::object_id);
+        .def_readonly("object_id", &T::object_id)
+        .def_readonly("pre_grasp_opening_m", &T::pre_grasp_opening_m,
+                      "the jaws' opening before they descend, or None without a camera (clearance stage)")
+        .def_readonly("pre_grasp_opening_px", &T::pre_grasp_opening_px, "the same in pixels")
+        .def_readonly("closing_depth_m", &T::closing_depth_m,
+                      "how far below the contacts the fingertips get, at most finger_depth_m")
+        .def_readonly("clearance_passed", &T::clearance_passed, "both fingers reach finger_depth_m unobstructed");
 }
 
 // ---- cameras, poses, JSON and pickling (issue 14) -------------------------------------------
@@ -330,20 +336,28 @@ py::object quaternion_of(const std::optional<Eigen::Matrix4d>& m) {
 }
 
 // Each pickled state starts with its schema version; a newer one than this build knows is named.
-constexpr int kPickleVersion = 1;
+constexpr int kPickleVersion = 1;       // Config, Camera and Candidate
+constexpr int kGraspPickleVersion = 2;  // 2 added the clearance fields (clearance.hpp) to version 1's 14 items
 
-void check_state(const py::tuple& state, std::size_t size, const char* type) {
+// The state's schema version, checked against the newest this build reads and against its size.
+int check_state(const py::tuple& state, const char* type, int newest, std::size_t size_of_version(int)) {
     if (state.size() < 1) throw py::value_error(std::string(type) + ": empty pickle state");
     const int version = state[0].cast<int>();
-    if (version > kPickleVersion) {
+    if (version > newest) {
         throw py::value_error(std::string(type) + ": pickled with schema version " + std::to_string(version) +
-                              ", newer than this graspfind reads (" + std::to_string(kPickleVersion) +
-                              "); upgrade graspfind");
+                              ", newer than this graspfind reads (" + std::to_string(newest) + "); upgrade graspfind");
     }
+    const std::size_t size = size_of_version(version);
     if (state.size() != size) {
         throw py::value_error(std::string(type) + ": pickle state of schema version " + std::to_string(version) +
                               " has " + std::to_string(state.size()) + " items, expected " + std::to_string(size));
     }
+    return version;
+}
+
+template <std::size_t Size>
+void check_state(const py::tuple& state, const char* type) {
+    check_state(state, type, kPickleVersion, [](int) { return Size; });
 }
 
 Config config_of_fields(const py::kwargs& fields) {
@@ -363,30 +377,66 @@ Config config_of_fields(const py::kwargs& fields) {
     return c;
 }
 
+// A candidate's state: (version, center, angle, width_px, p1, p2, depth, object_id, then the
+// clearance fields pre_grasp_opening_m, pre_grasp_opening_px, closing_depth_m, clearance_passed).
+// A grasp's: the same without the clearance fields, then score, support, quality, width_m, pose,
+// pose_world, and the clearance fields last (version 1 ended before them).
+py::tuple clearance_state(const Candidate& c) {
+    return py::make_tuple(c.pre_grasp_opening_m, c.pre_grasp_opening_px, c.closing_depth_m, c.clearance_passed);
+}
+
+void set_clearance_of_state(Candidate& c, const py::tuple& t, std::size_t at) {
+    c.pre_grasp_opening_m = t[at].cast<std::optional<double>>();
+    c.pre_grasp_opening_px = t[at + 1].cast<double>();
+    c.closing_depth_m = t[at + 2].cast<double>();
+    c.clearance_passed = t[at + 3].cast<bool>();
+}
+
+void set_candidate_of_state(Candidate& c, const py::tuple& t) {
+    const auto center = t[1].cast<std::pair<double, double>>();
+    const auto p1 = t[4].cast<std::pair<int, int>>(), p2 = t[5].cast<std::pair<int, int>>();
+    c.center = {center.first, center.second};
+    c.angle = t[2].cast<double>();
+    c.width_px = t[3].cast<double>();
+    c.p1 = {p1.first, p1.second};
+    c.p2 = {p2.first, p2.second};
+    c.depth = t[6].cast<double>();
+    c.object_id = t[7].cast<int>();
+}
+
+py::tuple candidate_state(const Candidate& c) {
+    return py::make_tuple(kPickleVersion, pair(c.center), c.angle, c.width_px, pair(c.p1), pair(c.p2), c.depth,
+                          c.object_id) +
+           clearance_state(c);
+}
+
+Candidate candidate_of_state(const py::tuple& t) {
+    check_state<12>(t, "Candidate");
+    Candidate c;
+    set_candidate_of_state(c, t);
+    set_clearance_of_state(c, t, 8);
+    return c;
+}
+
 py::tuple grasp_state(const Grasp& g) {
-    return py::make_tuple(kPickleVersion, pair(g.center), g.angle, g.width_px, pair(g.p1), pair(g.p2), g.depth,
+    return py::make_tuple(kGraspPickleVersion, pair(g.center), g.angle, g.width_px, pair(g.p1), pair(g.p2), g.depth,
                           g.object_id, g.score, g.support, g.quality, g.width_m, optional_matrix(g.pose),
-                          optional_matrix(g.pose_world));
+                          optional_matrix(g.pose_world)) +
+           clearance_state(g);
 }
 
 Grasp grasp_of_state(const py::tuple& t) {
-    check_state(t, 14, "Grasp");
+    const int version =
+        check_state(t, "Grasp", kGraspPickleVersion, [](int v) { return v == 1 ? std::size_t{14} : std::size_t{18}; });
     Grasp g;
-    const auto center = t[1].cast<std::pair<double, double>>();
-    const auto p1 = t[4].cast<std::pair<int, int>>(), p2 = t[5].cast<std::pair<int, int>>();
-    g.center = {center.first, center.second};
-    g.angle = t[2].cast<double>();
-    g.width_px = t[3].cast<double>();
-    g.p1 = {p1.first, p1.second};
-    g.p2 = {p2.first, p2.second};
-    g.depth = t[6].cast<double>();
-    g.object_id = t[7].cast<int>();
+    set_candidate_of_state(g, t);
     g.score = t[8].cast<double>();
     g.support = t[9].cast<int>();
     g.quality = t[10].cast<double>();
     g.width_m = t[11].cast<std::optional<double>>();
     g.pose = t[12].cast<std::optional<Eigen::Matrix4d>>();
     g.pose_world = t[13].cast<std::optional<Eigen::Matrix4d>>();
+    if (version >= 2) set_clearance_of_state(g, t, 14);  // version 1 kept none: the defaults stand
     return g;
 }
 
@@ -493,7 +543,7 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def(py::pickle(
             [](const Camera& c) { return py::make_tuple(kPickleVersion, c.fx, c.fy, c.cx, c.cy, c.width, c.height); },
             [](const py::tuple& t) {
-                check_state(t, 7, "Camera");
+                check_state<7>(t, "Camera");
                 Camera c{t[1].cast<double>(), t[2].cast<double>(), t[3].cast<double>(),
                          t[4].cast<double>(), t[5].cast<int>(),    t[6].cast<int>()};
                 validate(c);
@@ -572,7 +622,7 @@ PYBIND11_MODULE(graspfind_cpp, m) {
             "A Config from JSON text; keys not given keep the defaults, unknown keys are an error.")
         .def(py::pickle([](const Config& c) { return py::make_tuple(kPickleVersion, to_json(c).dump()); },
                         [](const py::tuple& t) {
-                            check_state(t, 2, "Config");
+                            check_state<2>(t, "Config");
                             return config_from_json(Json::parse(t[1].cast<std::string>()));
                         }))
         .def("__repr__", [](const Config& c) {
@@ -590,7 +640,9 @@ PYBIND11_MODULE(graspfind_cpp, m) {
 
     py::class_<Candidate> candidate(m, "Candidate", "A pair of antipodal contacts from the search.");
     bind_candidate_fields(candidate);
-    candidate.def("__repr__", [](const Candidate& c) { return repr_candidate("Candidate", c, ""); });
+    candidate.def(py::pickle(&candidate_state, &candidate_of_state)).def("__repr__", [](const Candidate& c) {
+        return repr_candidate("Candidate", c, "");
+    });
 
     py::class_<Score>(m, "Score", "A candidate's similarity count and the report's ranges.")
         .def_readonly("support", &Score::support)
@@ -633,12 +685,6 @@ PYBIND11_MODULE(graspfind_cpp, m) {
             "quaternion_world", [](const Grasp& g) { return quaternion_of(g.pose_world); },
             "pose_world's rotation (x, y, z, w), or None")
         .def(py::pickle(&grasp_state, &grasp_of_state))
-        .def_readonly("pre_grasp_opening_m", &Grasp::pre_grasp_opening_m,
-                      "the jaws' opening before they descend, or None without a camera")
-        .def_readonly("pre_grasp_opening_px", &Grasp::pre_grasp_opening_px, "the same in pixels")
-        .def_readonly("closing_depth_m", &Grasp::closing_depth_m,
-                      "how far below the contacts the fingertips get, at most finger_depth_m")
-        .def_readonly("clearance_passed", &Grasp::clearance_passed, "both fingers reach finger_depth_m unobstructed")
         .def("__repr__",
              [](const Grasp& g) { return repr_candidate("Grasp", g, ", score=" + std::to_string(g.score)); });
 

@@ -18,12 +18,26 @@ def box_scene():
     return depth
 
 
-def grasp_fields(g):
+def candidate_fields(c):
     return (
-        g.center, g.angle, g.width_px, g.p1, g.p2, g.depth, g.object_id, g.score, g.support, g.quality, g.width_m,
+        c.center, c.angle, c.width_px, c.p1, c.p2, c.depth, c.object_id,
+        c.pre_grasp_opening_m, c.pre_grasp_opening_px, c.closing_depth_m, c.clearance_passed,
+    )  # fmt: skip
+
+
+def grasp_fields(g):
+    return candidate_fields(g) + (
+        g.score, g.support, g.quality, g.width_m,
         None if g.pose is None else np.asarray(g.pose).tolist(),
         None if g.pose_world is None else np.asarray(g.pose_world).tolist(),
     )  # fmt: skip
+
+
+def neighbour_scene():
+    """The box, and one 1 cm lower 1 cm beside it along u: fingers opened beside the box hit it."""
+    depth = box_scene()
+    depth[40:80, 108:130] = 0.56
+    return depth
 
 
 def test_config_round_trips_every_field():
@@ -46,6 +60,41 @@ def test_grasps_round_trip_with_and_without_poses():
         back = pickle.loads(pickle.dumps(g))
         assert type(back) is gf.Grasp
         assert grasp_fields(back) == grasp_fields(g)
+
+
+def test_grasps_round_trip_their_clearance_both_passed_and_failed():
+    grasps = gf.find_grasp(neighbour_scene(), camera=CAMERA, n_best=30) + gf.find_grasp(neighbour_scene(), n_best=30)
+    passed = [g for g in grasps if g.clearance_passed]
+    failed = [g for g in grasps if not g.clearance_passed]
+    assert passed and failed and any(0.0 < g.closing_depth_m < 0.015 for g in failed)
+    assert {g.pre_grasp_opening_m is None for g in grasps} == {True, False}
+    for g in grasps:
+        back = pickle.loads(pickle.dumps(g))
+        assert grasp_fields(back) == grasp_fields(g)
+
+
+def test_candidates_round_trip_with_their_clearance():
+    candidates = gf.find_candidates(neighbour_scene(), camera=CAMERA)
+    assert candidates
+    for c in candidates:
+        back = pickle.loads(pickle.dumps(c))
+        assert type(back) is gf.Candidate
+        assert candidate_fields(back) == candidate_fields(c)
+
+
+def test_a_grasp_pickled_before_the_clearance_fields_keeps_their_defaults():
+    (g,) = gf.find_grasp(box_scene(), camera=CAMERA, n_best=1)
+    assert g.clearance_passed and g.pre_grasp_opening_m is not None
+    version_1 = (1,) + tuple(g.__getstate__())[1:14]  # what graspfind wrote before the clearance stage
+    old = type(g).__new__(type(g))
+    old.__setstate__(version_1)
+    assert grasp_fields(old)[:7] == grasp_fields(g)[:7] and grasp_fields(old)[11:] == grasp_fields(g)[11:]
+    assert (old.pre_grasp_opening_m, old.pre_grasp_opening_px, old.closing_depth_m, old.clearance_passed) == (
+        None,
+        0.0,
+        0.0,
+        False,
+    )
 
 
 def find_in_child(depth, camera, config):
@@ -78,8 +127,25 @@ def test_a_newer_schema_version_is_named(obj, name):
 def test_grasp_of_a_newer_schema_version_is_named():
     (g,) = gf.find_grasp(box_scene(), n_best=1)
     state = g.__getstate__()
-    with pytest.raises(ValueError, match="Grasp: pickled with schema version 3"):
+    with pytest.raises(
+        ValueError, match=r"Grasp: pickled with schema version 3, newer than this graspfind reads \(2\)"
+    ):
         _unpickle(g, (3,) + tuple(state)[1:])
+
+
+def test_a_grasp_state_of_the_wrong_length_is_named():
+    (g,) = gf.find_grasp(box_scene(), n_best=1)
+    state = tuple(g.__getstate__())
+    with pytest.raises(ValueError, match="Grasp: pickle state of schema version 2 has 14 items, expected 18"):
+        _unpickle(g, state[:14])
+    with pytest.raises(ValueError, match="Grasp: pickle state of schema version 1 has 18 items, expected 14"):
+        _unpickle(g, (1,) + state[1:])
+
+
+def test_a_candidate_of_a_newer_schema_version_is_named():
+    c = gf.find_candidates(box_scene())[0]
+    with pytest.raises(ValueError, match=r"Candidate: pickled with schema version 2, newer than this graspfind reads"):
+        _unpickle(c, (2,) + tuple(c.__getstate__())[1:])
 
 
 def test_a_state_of_the_wrong_length_is_named():
