@@ -153,19 +153,18 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
             if (!valid_depth(z)) return true;
             const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
             const Eigen::Vector3d q = z * ray - shift;                 // the reading in the grasp frame
-            // A reading blocks when it lies in the path or in front of it along its ray (not past
-            // the plane through which the ray leaves the box), beyond the pad's inner face: what
-            // is behind the path, or on the object's side of it, does not.
-            for (int k = 0; k < 3; ++k) {
-                if ((ray[k] > 0.0 && q[k] > hi[k]) || (ray[k] < 0.0 && q[k] < lo[k])) return true;
-            }
-            if (side * q.x() < half) return true;
+            // What the finger would strike on its way down: a reading in its footprint (the box's
+            // extent across the approach) above its tip's deepest point. A reading beside the
+            // footprint that only hides part of the path from the camera (the grasped body seen
+            // along a ray tilted from the approach, mostly) is not, nor is one in the closing
+            // stroke between the pad and the contact, which the pad meets as it closes.
+            if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y() || q.z() >= hi.z()) return true;
             free = std::min(free, q.z());
             return free > 0.0;
         });
     }
     c.closing_depth_m = std::max(0.0, free);
-    c.clearance_passed = free >= d;
+    c.clearance_passed = c.closing_depth_m >= config.min_closing_depth_m;
 }
 
 // Without a camera: rectangles in pixels along the closing line, depths against the contacts'.
@@ -194,7 +193,7 @@ void check_in_pixels(Candidate& c, const DepthView& depth, const Config& config)
         });
     }
     c.closing_depth_m = std::max(0.0, free);
-    c.clearance_passed = free >= d;
+    c.clearance_passed = c.closing_depth_m >= config.min_closing_depth_m;
 }
 
 }  // namespace

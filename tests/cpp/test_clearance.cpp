@@ -104,13 +104,73 @@ TEST(Clearance, NeighbourTwoCentimetresBesideBlocksAWideGraspButNotANarrowOne) {
     EXPECT_DOUBLE_EQ(c.closing_depth_m, 0.0);  // the neighbour's top is level with the contacts
 }
 
-TEST(Clearance, ALowNeighbourLetsTheFingersGoOnlyToItsTop) {
+TEST(Clearance, ALowNeighbourStopsTheFingersAtItsTopWhereTheyStillClose) {
     Scene s = block_and({});
-    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.04));  // its top 1 cm below the contacts
+    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.04));  // its top 1 cm below the contacts, under the outer finger
     s.render();
     const Candidate c = checked(s, Config{});
-    EXPECT_FALSE(c.clearance_passed);
+    EXPECT_TRUE(c.clearance_passed);
     EXPECT_NEAR(c.closing_depth_m, 0.01, 1e-6);
+}
+
+TEST(Clearance, ANeighbourJustBelowTheContactsStopsTheFingersTooHighToHold) {
+    Scene s = block_and({});
+    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.047));  // its top 3 mm below the contacts
+    s.render();
+    const Config config;
+    const Candidate c = checked(s, config);
+    EXPECT_LT(c.closing_depth_m, config.min_closing_depth_m);
+    EXPECT_NEAR(c.closing_depth_m, 0.003, 1e-6);
+    EXPECT_FALSE(c.clearance_passed);
+}
+
+// The grasped block's own side, painted beyond its +u contact at `below_m` under its top, from
+// u_from to u_to (pixels from the contact): a body that bulges out below the contact.
+void paint_own_side(Scene& s, double below_m, double u_from_m, double u_to_m) {
+    const Box& b = s.boxes[0];
+    const int edge = static_cast<int>(std::floor(b.u + b.size_u / 2));
+    for (int v = static_cast<int>(b.v - b.size_v / 2); v <= static_cast<int>(b.v + b.size_v / 2); ++v) {
+        for (int u = edge + 1 + static_cast<int>(px(u_from_m)); u <= edge + static_cast<int>(px(u_to_m)); ++u) {
+            s.at(u, v) = static_cast<float>(kTopM + below_m);
+        }
+    }
+}
+
+TEST(Clearance, TheGraspedBodyBulgingOutUnderAPadStopsItThereAndPassesWhenDeepEnough) {
+    Scene s = block_and({});
+    paint_own_side(s, 0.008, 0.0, 0.03);  // a flank 8 mm below the contact, reaching under the pad
+    const Candidate deep = checked(s, Config{});
+    EXPECT_TRUE(deep.clearance_passed);
+    EXPECT_NEAR(deep.closing_depth_m, 0.008, 1e-6);
+    paint_own_side(s, 0.002, 0.0, 0.03);  // 2 mm below: the pads would stop on it and close on nothing
+    const Candidate shallow = checked(s, Config{});
+    EXPECT_FALSE(shallow.clearance_passed);
+    EXPECT_NEAR(shallow.closing_depth_m, 0.002, 1e-6);
+}
+
+TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {
+    Scene s = block_and({});
+    const Config config;
+    // The object's side 1 mm below the contact, out to 1 mm short of the pad's inner face.
+    paint_own_side(s, 0.001, 0.0, config.clearance_margin_m - 0.001);
+    const Candidate c = checked(s, config);
+    EXPECT_TRUE(c.clearance_passed);
+    EXPECT_DOUBLE_EQ(c.closing_depth_m, config.finger_depth_m);
+}
+
+TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {
+    Scene s = block_and({});
+    const Config config;
+    // A post as tall as the block beside the outer finger's footprint along v, 3 mm clear of it.
+    const Box b = s.boxes[0];
+    const double finger_u = b.u + b.size_u / 2 + px(config.clearance_margin_m + config.finger_thickness_m / 2);
+    const double post_v = b.v + px(config.finger_pad_width_m / 2 + 0.003 + 0.0025);
+    s.boxes.push_back(Box{finger_u, post_v, px(config.finger_thickness_m), px(0.005), 0.0, 0.05});
+    s.render();
+    EXPECT_TRUE(checked(s, config).clearance_passed);
+    s.boxes.back().v = b.v + px(config.finger_pad_width_m / 2);  // half of it in the footprint: it blocks
+    s.render();
+    EXPECT_FALSE(checked(s, config).clearance_passed);
 }
 
 TEST(Clearance, BinWallBlocksTheGraspTowardsItButNotTheOneAlongIt) {
@@ -203,6 +263,18 @@ TEST(ClearanceConfig, RejectsANegativeClearanceNamingTheField) {
     Config c;
     c.clearance_margin_m = -0.001;
     EXPECT_NE(rejection(c).find("clearance_margin_m"), std::string::npos) << rejection(c);
+}
+
+TEST(ClearanceConfig, RejectsAMinimumClosingDepthDeeperThanTheFingersGoNamingTheField) {
+    Config c;
+    c.min_closing_depth_m = c.finger_depth_m + 0.001;
+    EXPECT_NE(rejection(c).find("min_closing_depth_m"), std::string::npos) << rejection(c);
+}
+
+TEST(ClearanceConfig, RejectsAZeroMinimumClosingDepthNamingTheField) {
+    Config c;
+    c.min_closing_depth_m = 0.0;
+    EXPECT_NE(rejection(c).find("min_closing_depth_m"), std::string::npos) << rejection(c);
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {

@@ -29,8 +29,20 @@ def test_config_describes_the_gripper_in_metres():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("finger_pad_width_m", 0.11), ("clearance_margin_m", -0.001), ("finger_depth_m", 0.0)],
-    ids=["pad wider than the opening", "negative clearance", "zero depth"],
+    [
+        ("finger_pad_width_m", 0.11),
+        ("clearance_margin_m", -0.001),
+        ("finger_depth_m", 0.0),
+        ("min_closing_depth_m", 0.0),
+        ("min_closing_depth_m", 0.02),
+    ],
+    ids=[
+        "pad wider than the opening",
+        "negative clearance",
+        "zero depth",
+        "zero minimum closing depth",
+        "minimum closing depth below the fingertips",
+    ],
 )
 def test_an_impossible_gripper_raises_naming_the_field(field, value):
     c = gf.Config()
@@ -74,3 +86,17 @@ def test_fingers_opened_fully_beside_a_neighbour_lose_the_grasps_across_the_gap(
     assert blocked, "the full opening must collide with a neighbour 2 cm away"
     assert all(g.clearance_passed for g in kept)
     assert all(g.closing_depth_m < wide.finger_depth_m for g in blocked)
+
+
+def test_fingers_stopped_by_a_low_neighbour_close_there_and_pass_when_deep_enough():
+    """The neighbour's top 8 mm below the contacts: the outer finger stops on it and closes there."""
+    depth, camera = block_and_neighbour(0.01)
+    neighbour = depth[:, 150:]  # right of the block, which ends at u = 148
+    neighbour[neighbour < 0.59] = 0.55 + 0.008
+    config = gf.Config(min_closing_depth_m=0.005)
+    grasps = gf.find_grasp(depth, camera=camera, config=config, n_best=20)
+    across = [g for g in grasps if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1]  # closing along u
+    assert across
+    assert all(g.clearance_passed and g.closing_depth_m == pytest.approx(0.008, abs=1e-4) for g in across)
+    stricter = gf.find_grasp(depth, camera=camera, config=gf.Config(min_closing_depth_m=0.01), n_best=20)
+    assert not any(g.clearance_passed for g in stricter if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1)

@@ -140,6 +140,8 @@ struct Config {
     double finger_pad_width_m = 0.02;   //!< the pad's extent across the closing line
     double finger_thickness_m = 0.012;  //!< a finger's extent along the closing line (pad and stem)
     double finger_depth_m = 0.015;      //!< how far below the contacts the fingertips close
+    //! Fingers stopped by something higher than this below the contacts cannot hold: clearance fails.
+    double min_closing_depth_m = 0.005;
     double clearance_margin_m = 0.005;  //!< each pad opens this far outside its contact before descending
     double finger_pad_width_px = 14.0;  //!< without a camera (0.02 m at the report's qhigh scale)
     double finger_thickness_px = 8.0;   //!< without a camera
