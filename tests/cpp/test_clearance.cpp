@@ -173,6 +173,38 @@ TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {
     EXPECT_FALSE(checked(s, config).clearance_passed);
 }
 
+TEST(Clearance, ATallPostThatHidesAFingersPathFromTheCameraIsNotInItsWay) {
+    // The block 90 px right of the optical axis, and a post 5 cm taller beside its -u finger, 2 mm
+    // beyond the finger's outer face: the rays over the post's top lean outwards and go on to
+    // cross the finger's path deeper down, but the post stands beside the path.
+    Scene s = block_and({});
+    const Config config;
+    s.boxes[0].u += 90;
+    const Box b = s.boxes[0];
+    const Camera camera = test::camera_for(s, kFx);
+    const double contact_x = (std::ceil(b.u - b.size_u / 2) - camera.cx) * kTopM / kFx;  // p1, metres
+    const double outer_face = contact_x - config.clearance_margin_m - config.finger_thickness_m;
+    const double post_w = 0.006, post_h = 0.10, post_top = kTableM - post_h;
+    const auto post = [&](double inner_edge_x) {
+        return Box{camera.cx + (inner_edge_x - post_w / 2) * kFx / post_top,
+                   b.v,
+                   post_w * kFx / post_top,
+                   px(0.03, post_top),
+                   0.0,
+                   post_h};
+    };
+    s.boxes.push_back(post(outer_face - 0.002));
+    s.render();
+    const Candidate beside = checked(s, config);
+    EXPECT_TRUE(beside.clearance_passed);
+    EXPECT_DOUBLE_EQ(beside.closing_depth_m, config.finger_depth_m);
+    s.boxes.back() = post(outer_face + 0.004);  // 4 mm into the finger's footprint: now it is in the way
+    s.render();
+    const Candidate in_the_way = checked(s, config);
+    EXPECT_FALSE(in_the_way.clearance_passed);
+    EXPECT_DOUBLE_EQ(in_the_way.closing_depth_m, 0.0);
+}
+
 TEST(Clearance, BinWallBlocksTheGraspTowardsItButNotTheOneAlongIt) {
     Scene s = block_and({});
     // A wall 1 cm beyond the block's +u side, 8 cm tall, running along v across the view.
