@@ -20,8 +20,9 @@ def block_and_neighbour(gap_m, fx=500.0, table_m=0.6):
 def test_config_describes_the_gripper_in_metres():
     c = gf.Config()
     assert (c.max_opening_m, c.finger_pad_width_m, c.finger_thickness_m) == (0.10, 0.02, 0.012)
-    # Reported on every grasp, dropping is asked for (README: side grasps across curved bodies fail it).
+    # Reported on every grasp, dropping is asked for (README: on and off, measured on the everyday scenes).
     assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, False)
+    assert c.min_closing_depth_m == 0.005
     c.require_clearance = True
     back = gf.Config.from_json(c.to_json())
     assert back.finger_depth_m == c.finger_depth_m and back.require_clearance

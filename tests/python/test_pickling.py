@@ -34,9 +34,9 @@ def grasp_fields(g):
 
 
 def neighbour_scene():
-    """The box, and one 1 cm lower 1 cm beside it along u: fingers opened beside the box hit it."""
+    """The box, and one 3 mm lower 1 cm beside it along u: fingers opened beside the box stop on it."""
     depth = box_scene()
-    depth[40:80, 108:130] = 0.56
+    depth[40:80, 108:130] = 0.553
     return depth
 
 

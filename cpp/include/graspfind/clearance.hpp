@@ -27,8 +27,8 @@
 // finger_depth_m), against the same min_closing_depth_m.
 //
 // The test reads O(finger footprint in pixels) depths a candidate. find_grasp runs it on every
-// candidate before scoring: with Config::require_clearance (the default) the candidates that
-// fail are dropped there, so they neither become grasps nor lend their support to the
+// candidate before scoring: with Config::require_clearance (off by default, README) the candidates
+// that fail are dropped there, so they neither become grasps nor lend their support to the
 // similar grasps beside them (a grasp whose neighbours collide is one a small error breaks).
 #pragma once
 
