@@ -76,6 +76,10 @@ std::string rejection(const Config& config) {
     return "";
 }
 
+void expect_rejection_naming(const Config& config, const std::string& field) {
+    EXPECT_NE(rejection(config).find(field), std::string::npos) << rejection(config);
+}
+
 }  // namespace
 
 TEST(Clearance, OpenSpacePassesAndReportsThePreGraspOpeningAndClosingDepth) {
@@ -288,29 +292,29 @@ TEST(Clearance, FindGraspReportsTheClearanceOfEveryGrasp) {
 TEST(ClearanceConfig, RejectsAPadWiderThanTheOpeningNamingTheField) {
     Config c;
     c.finger_pad_width_m = c.max_opening_m + 0.01;
-    EXPECT_NE(rejection(c).find("finger_pad_width_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "finger_pad_width_m");
 }
 
 TEST(ClearanceConfig, RejectsANegativeClearanceNamingTheField) {
     Config c;
     c.clearance_margin_m = -0.001;
-    EXPECT_NE(rejection(c).find("clearance_margin_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "clearance_margin_m");
 }
 
 TEST(ClearanceConfig, RejectsAMinimumClosingDepthDeeperThanTheFingersGoNamingTheField) {
     Config c;
     c.min_closing_depth_m = c.finger_depth_m + 0.001;
-    EXPECT_NE(rejection(c).find("min_closing_depth_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "min_closing_depth_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroMinimumClosingDepthNamingTheField) {
     Config c;
     c.min_closing_depth_m = 0.0;
-    EXPECT_NE(rejection(c).find("min_closing_depth_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "min_closing_depth_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {
     Config c;
     c.finger_depth_m = 0.0;
-    EXPECT_NE(rejection(c).find("finger_depth_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "finger_depth_m");
 }
