@@ -76,6 +76,10 @@ std::string rejection(const Config& config) {
     return "";
 }
 
+void expect_rejection_naming(const Config& config, const std::string& field) {
+    EXPECT_NE(rejection(config).find(field), std::string::npos) << rejection(config);
+}
+
 }  // namespace
 
 TEST(Clearance, OpenSpacePassesAndReportsThePreGraspOpeningAndClosingDepth) {
@@ -104,13 +108,105 @@ TEST(Clearance, NeighbourTwoCentimetresBesideBlocksAWideGraspButNotANarrowOne) {
     EXPECT_DOUBLE_EQ(c.closing_depth_m, 0.0);  // the neighbour's top is level with the contacts
 }
 
-TEST(Clearance, ALowNeighbourLetsTheFingersGoOnlyToItsTop) {
+TEST(Clearance, ALowNeighbourStopsTheFingersAtItsTopWhereTheyStillClose) {
     Scene s = block_and({});
-    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.04));  // its top 1 cm below the contacts
+    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.04));  // its top 1 cm below the contacts, under the outer finger
     s.render();
     const Candidate c = checked(s, Config{});
-    EXPECT_FALSE(c.clearance_passed);
+    EXPECT_TRUE(c.clearance_passed);
     EXPECT_NEAR(c.closing_depth_m, 0.01, 1e-6);
+}
+
+TEST(Clearance, ANeighbourJustBelowTheContactsStopsTheFingersTooHighToHold) {
+    Scene s = block_and({});
+    s.boxes.push_back(neighbour(s, 0.01, 0.03, 0.047));  // its top 3 mm below the contacts
+    s.render();
+    const Config config;
+    const Candidate c = checked(s, config);
+    EXPECT_LT(c.closing_depth_m, config.min_closing_depth_m);
+    EXPECT_NEAR(c.closing_depth_m, 0.003, 1e-6);
+    EXPECT_FALSE(c.clearance_passed);
+}
+
+// The grasped block's own side, painted beyond its +u contact at `below_m` under its top, from
+// u_from to u_to (pixels from the contact): a body that bulges out below the contact.
+void paint_own_side(Scene& s, double below_m, double u_from_m, double u_to_m) {
+    const Box& b = s.boxes[0];
+    const int edge = static_cast<int>(std::floor(b.u + b.size_u / 2));
+    for (int v = static_cast<int>(b.v - b.size_v / 2); v <= static_cast<int>(b.v + b.size_v / 2); ++v) {
+        for (int u = edge + 1 + static_cast<int>(px(u_from_m)); u <= edge + static_cast<int>(px(u_to_m)); ++u) {
+            s.at(u, v) = static_cast<float>(kTopM + below_m);
+        }
+    }
+}
+
+TEST(Clearance, TheGraspedBodyBulgingOutUnderAPadStopsItThereAndPassesWhenDeepEnough) {
+    Scene s = block_and({});
+    paint_own_side(s, 0.008, 0.0, 0.03);  // a flank 8 mm below the contact, reaching under the pad
+    const Candidate deep = checked(s, Config{});
+    EXPECT_TRUE(deep.clearance_passed);
+    EXPECT_NEAR(deep.closing_depth_m, 0.008, 1e-6);
+    paint_own_side(s, 0.002, 0.0, 0.03);  // 2 mm below: the pads would stop on it and close on nothing
+    const Candidate shallow = checked(s, Config{});
+    EXPECT_FALSE(shallow.clearance_passed);
+    EXPECT_NEAR(shallow.closing_depth_m, 0.002, 1e-6);
+}
+
+TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {
+    Scene s = block_and({});
+    const Config config;
+    // The object's side 1 mm below the contact, out to 1 mm short of the pad's inner face.
+    paint_own_side(s, 0.001, 0.0, config.clearance_margin_m - 0.001);
+    const Candidate c = checked(s, config);
+    EXPECT_TRUE(c.clearance_passed);
+    EXPECT_DOUBLE_EQ(c.closing_depth_m, config.finger_depth_m);
+}
+
+TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {
+    Scene s = block_and({});
+    const Config config;
+    // A post as tall as the block beside the outer finger's footprint along v, 3 mm clear of it.
+    const Box b = s.boxes[0];
+    const double finger_u = b.u + b.size_u / 2 + px(config.clearance_margin_m + config.finger_thickness_m / 2);
+    const double post_v = b.v + px(config.finger_pad_width_m / 2 + 0.003 + 0.0025);
+    s.boxes.push_back(Box{finger_u, post_v, px(config.finger_thickness_m), px(0.005), 0.0, 0.05});
+    s.render();
+    EXPECT_TRUE(checked(s, config).clearance_passed);
+    s.boxes.back().v = b.v + px(config.finger_pad_width_m / 2);  // half of it in the footprint: it blocks
+    s.render();
+    EXPECT_FALSE(checked(s, config).clearance_passed);
+}
+
+TEST(Clearance, ATallPostThatHidesAFingersPathFromTheCameraIsNotInItsWay) {
+    // The block 90 px right of the optical axis, and a post 5 cm taller beside its -u finger, 2 mm
+    // beyond the finger's outer face: the rays over the post's top lean outwards and go on to
+    // cross the finger's path deeper down, but the post stands beside the path.
+    Scene s = block_and({});
+    const Config config;
+    s.boxes[0].u += 90;
+    const Box b = s.boxes[0];
+    const Camera camera = test::camera_for(s, kFx);
+    const double contact_x = (std::ceil(b.u - b.size_u / 2) - camera.cx) * kTopM / kFx;  // p1, metres
+    const double outer_face = contact_x - config.clearance_margin_m - config.finger_thickness_m;
+    const double post_w = 0.006, post_h = 0.10, post_top = kTableM - post_h;
+    const auto post = [&](double inner_edge_x) {
+        return Box{camera.cx + (inner_edge_x - post_w / 2) * kFx / post_top,
+                   b.v,
+                   post_w * kFx / post_top,
+                   px(0.03, post_top),
+                   0.0,
+                   post_h};
+    };
+    s.boxes.push_back(post(outer_face - 0.002));
+    s.render();
+    const Candidate beside = checked(s, config);
+    EXPECT_TRUE(beside.clearance_passed);
+    EXPECT_DOUBLE_EQ(beside.closing_depth_m, config.finger_depth_m);
+    s.boxes.back() = post(outer_face + 0.004);  // 4 mm into the finger's footprint: now it is in the way
+    s.render();
+    const Candidate in_the_way = checked(s, config);
+    EXPECT_FALSE(in_the_way.clearance_passed);
+    EXPECT_DOUBLE_EQ(in_the_way.closing_depth_m, 0.0);
 }
 
 TEST(Clearance, BinWallBlocksTheGraspTowardsItButNotTheOneAlongIt) {
@@ -196,17 +292,29 @@ TEST(Clearance, FindGraspReportsTheClearanceOfEveryGrasp) {
 TEST(ClearanceConfig, RejectsAPadWiderThanTheOpeningNamingTheField) {
     Config c;
     c.finger_pad_width_m = c.max_opening_m + 0.01;
-    EXPECT_NE(rejection(c).find("finger_pad_width_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "finger_pad_width_m");
 }
 
 TEST(ClearanceConfig, RejectsANegativeClearanceNamingTheField) {
     Config c;
     c.clearance_margin_m = -0.001;
-    EXPECT_NE(rejection(c).find("clearance_margin_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "clearance_margin_m");
+}
+
+TEST(ClearanceConfig, RejectsAMinimumClosingDepthDeeperThanTheFingersGoNamingTheField) {
+    Config c;
+    c.min_closing_depth_m = c.finger_depth_m + 0.001;
+    expect_rejection_naming(c, "min_closing_depth_m");
+}
+
+TEST(ClearanceConfig, RejectsAZeroMinimumClosingDepthNamingTheField) {
+    Config c;
+    c.min_closing_depth_m = 0.0;
+    expect_rejection_naming(c, "min_closing_depth_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {
     Config c;
     c.finger_depth_m = 0.0;
-    EXPECT_NE(rejection(c).find("finger_depth_m"), std::string::npos) << rejection(c);
+    expect_rejection_naming(c, "finger_depth_m");
 }
