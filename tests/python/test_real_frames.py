@@ -77,11 +77,12 @@ def test_an_rgb_image_does_not_change_what_the_default_object_test_finds():
 
 
 # The issue's target: a frame with a graspable object gets grasps, and their centres lie on it.
-# Measured today (README, "Real sensors"): all ten tabletop frames get grasps, all on their
-# objects. The bins' thin objects, packed against each other and the walls, get none (input-1,
-# suction) or grasps mostly off them (input-0). Strict: a fix makes these fail until the marks
-# come off.
-KNOWN_MISSES = set(BIN)
+# Measured today (README, "Real sensors"): all ten tabletop frames and the first ARC bin get
+# grasps, all on their objects (the bin's walls are fixtures, larger than max_object_size_m). The
+# second bin view and the suction bin get none: their floors fit no plane (a sagging tote, a
+# heap), and without one the foreground test finds nothing. Strict: a fix makes these fail until
+# the marks come off.
+KNOWN_MISSES = {"arc-parallel-jaw/input-1", "arc-suction/test-image"}
 
 
 @pytest.mark.parametrize(
