@@ -100,6 +100,8 @@ void for_each_pixel_in(const Polygon& hull, int rows, int cols, int step, Visit&
 }
 
 // With a camera: the finger boxes in the grasp frame of attach_pose, projected into the image.
+// One function of about 65 lines on purpose: the two fingers' boxes, their footprints and the
+// closing depth share the grasp frame and the pre-grasp opening, which pieces would pass around.
 void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camera, const Config& config) {
     Grasp frame;
     static_cast<Candidate&>(frame) = c;

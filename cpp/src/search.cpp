@@ -15,6 +15,10 @@
 #include <string>
 #include <utility>
 
+// About 370 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
+// the surface tests) share the frame's state (normals, plane, limits, counts) and run per edge
+// pixel on the hot path; split over files they would pass that state through every call. The
+// normals, the walk and the object regions, which stand alone, have their own units.
 namespace graspfind {
 namespace {
 

@@ -80,7 +80,7 @@ double grasp_angle(double du, double dv);
 // The search from the edge pixels (find_edges' list: raster order is fastest, any order is read;
 // an index outside the image is an std::invalid_argument) on the gradient and the object
 // regions, both computed where read (the pipeline's path). With a camera
-// and a found supporting plane (support_for_search), only surfaces within max_surface_slope of
+// and a found supporting plane, only surfaces within max_surface_slope of
 // that plane are grasped across (top faces; not the side faces a tilted camera sees). No
 // default: a forgotten plane silently turned that test off once (the bench's staged path).
 // `counts`, where given, receives why each edge pixel gave or did not give a candidate.
