@@ -331,7 +331,7 @@ public:
         const std::lock_guard<std::mutex> lock(mutex_);
         lines_[i] = {std::move(line), std::move(error)};
         for (; next_ < lines_.size() && lines_[next_]; ++next_) {
-            if (!lines_[next_]->second.empty()) std::cerr << "graspfind_cli: " << lines_[next_]->second << "\n";
+            if (!lines_[next_]->second.empty()) graspfind::write_stderr_line("graspfind_cli: " + lines_[next_]->second);
             out_ << lines_[next_]->first << "\n" << std::flush;
             lines_[next_] = std::pair<std::string, std::string>{};  // written: keep no copy
         }

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <new>
 #include <sstream>
 #include <stdexcept>
@@ -56,28 +57,37 @@ void check_declared_size(const std::string& path, long long max_pixels, std::uin
 }
 
 // libpng prints its own "libpng error: ..." to stderr before OpenCV gives up on a corrupt file;
-// the error that matters is the one we throw, so stderr is muted while OpenCV decodes.
+// the error that matters is the one we throw, so stderr is muted while OpenCV decodes. Frames are
+// decoded on several threads at once (graspfind_cli --threads), and file descriptor 2 is the
+// process's: the first decoder in mutes it and the last one out restores it, under one lock, and
+// write_stderr_line writes past the mute to the saved descriptor.
+std::mutex quiet_mutex;
+int quiet_depth = 0;   // decoders inside a QuietStderr
+int quiet_saved = -1;  // the real stderr while muted
+
 class QuietStderr {
 public:
     QuietStderr() {
+        const std::lock_guard<std::mutex> lock(quiet_mutex);
+        if (quiet_depth++ > 0) return;
         std::fflush(stderr);
-        saved_ = dup(STDERR_FILENO);
+        quiet_saved = dup(STDERR_FILENO);
         const int null = open("/dev/null", O_WRONLY);
-        if (saved_ >= 0 && null >= 0) dup2(null, STDERR_FILENO);
+        if (quiet_saved >= 0 && null >= 0) dup2(null, STDERR_FILENO);
         if (null >= 0) close(null);
     }
     ~QuietStderr() {
+        const std::lock_guard<std::mutex> lock(quiet_mutex);
+        if (--quiet_depth > 0) return;
         std::fflush(stderr);
-        if (saved_ >= 0) {
-            dup2(saved_, STDERR_FILENO);
-            close(saved_);
+        if (quiet_saved >= 0) {
+            dup2(quiet_saved, STDERR_FILENO);
+            close(quiet_saved);
+            quiet_saved = -1;
         }
     }
     QuietStderr(const QuietStderr&) = delete;
     QuietStderr& operator=(const QuietStderr&) = delete;
-
-private:
-    int saved_ = -1;
 };
 
 cv::Mat imread_or_fail(const std::string& path, const char* expected) {
@@ -767,6 +777,18 @@ void write_text(const std::string& path, const std::string& text) {
     out << text;
     out.close();
     if (!out) fail(path, "cannot write");
+}
+
+void write_stderr_line(const std::string& line) {
+    const std::lock_guard<std::mutex> lock(quiet_mutex);
+    std::fflush(stderr);
+    const std::string text = line + "\n";
+    const int fd = quiet_depth > 0 && quiet_saved >= 0 ? quiet_saved : STDERR_FILENO;
+    for (std::size_t done = 0; done < text.size();) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n <= 0) return;  // stderr gone: nothing else to tell
+        done += static_cast<std::size_t>(n);
+    }
 }
 
 }  // namespace graspfind

@@ -51,6 +51,9 @@ struct RgbImage {
 //
 // Before anything is decoded, the file's header is read (read_image_header) and checked against
 // the pixel budget max_pixels and the decompression-bomb rule (check_image_budget).
+// One line on stderr, safe beside decodes on other threads (which mute stderr while libpng talks).
+void write_stderr_line(const std::string& line);
+
 DepthImage read_depth(const std::string& path, std::optional<double> depth_scale = std::nullopt,
                       long long max_pixels = Config{}.max_pixels);
 
