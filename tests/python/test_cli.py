@@ -430,6 +430,7 @@ def test_running_out_of_memory_is_exit_status_3_with_one_line(tmp_path):
     assert result.stderr.startswith("graspfind_cli: out of memory"), result.stderr
     assert len(result.stderr.splitlines()) == 1, result.stderr
 
+
 # ---- many frames: a folder or a glob, one JSON line a frame (JSONL) -----------------------------
 
 
