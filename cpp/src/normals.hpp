@@ -45,7 +45,6 @@ public:
         if (dot > cos_ + 1e-9) return false;
         return std::acos(std::clamp(dot, -1.0, 1.0)) > angle_;
     }
-    double angle() const { return angle_; }
     // A band 1e-12 wider than exceeded's, for tests that compare the dot product through squares
     // (agrees_at_step): outside it they decide as exceeded does.
     double clearly_beyond() const { return clearly_beyond_; }
