@@ -127,39 +127,25 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
     assert max(moved) < 0.005, moved
 
 
-# With clearance reported but not required (its default), the bin's rims are grasped: a thin wall
-# with a drop on both sides is an antipodal pair, and nothing yet says a wall is no object.
-WRIST_MISSES = {"bin"}
+# The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
+# the bin, whose walls, floor and objects form one region larger than max_object_size_m (a
+# fixture, so no grasp), and from a camera 35 degrees off vertical the mugs, duck and teddy.
+MISSES = {"qhigh": {"bin"}, "fixed35": {"mugs_toys", "bin"}}
 
 
 @pytest.mark.parametrize(
-    "kind",
+    ("view", "kind"),
     [
-        pytest.param(k, marks=pytest.mark.xfail(strict=True, reason="issue 13: bin rims")) if k in WRIST_MISSES else k
-        for k in EVERYDAY_KINDS
+        pytest.param(view, kind, marks=pytest.mark.xfail(strict=True, reason="issue 13"))
+        if kind in misses
+        else (view, kind)
+        for view, misses in MISSES.items()
+        for kind in EVERYDAY_KINDS
     ],
 )
-def test_find_grasp_returns_grasps_on_the_objects_seen_from_the_wrist(kind):
+def test_find_grasp_returns_grasps_on_the_objects_of_every_kind(view, kind):
     for seed in SEEDS:
-        grasps, on = grasps_on_objects(frames(kind, seed)["qhigh"])
-        assert grasps and on == len(grasps), (seed, on, len(grasps))
-
-
-# Seen from a camera 35 degrees off vertical some scenes get no grasp yet (issue 13): mugs, the
-# duck and the teddy, whose curved sides the straight-edge contact rule rejects, and the bin.
-FIXED35_MISSES = {"mugs_toys", "bin"}
-
-
-@pytest.mark.parametrize(
-    "kind",
-    [
-        pytest.param(k, marks=pytest.mark.xfail(strict=True, reason="issue 13")) if k in FIXED35_MISSES else k
-        for k in EVERYDAY_KINDS
-    ],
-)
-def test_find_grasp_returns_grasps_on_the_objects_seen_from_a_fixed_camera(kind):
-    for seed in SEEDS:
-        grasps, on = grasps_on_objects(frames(kind, seed)["fixed35"])
+        grasps, on = grasps_on_objects(frames(kind, seed)[view])
         assert grasps and on == len(grasps), (seed, on, len(grasps))
 
 
