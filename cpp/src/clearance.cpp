@@ -209,19 +209,14 @@ void check_clearance(Candidate& candidate, const DepthView& depth, const std::op
     }
 }
 
-int apply_clearance(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
-                    const Config& config) {
-    int failed = 0;
-    for (Candidate& c : candidates) {
-        check_clearance(c, depth, camera, config);
-        failed += c.clearance_passed ? 0 : 1;
-    }
-    if (config.require_clearance) {
-        candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
-                                        [](const Candidate& c) { return !c.clearance_passed; }),
-                         candidates.end());
-    }
-    return failed;
+int drop_blocked(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
+                 const Config& config) {
+    for (Candidate& c : candidates) check_clearance(c, depth, camera, config);
+    const auto before = candidates.size();
+    candidates.erase(
+        std::remove_if(candidates.begin(), candidates.end(), [](const Candidate& c) { return !c.clearance_passed; }),
+        candidates.end());
+    return static_cast<int>(before - candidates.size());
 }
 
 }  // namespace graspfind

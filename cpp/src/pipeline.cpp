@@ -201,12 +201,16 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     if (explanation) *explanation = Explanation{};
     ConditionedFrame frame;
     std::vector<Candidate> candidates = candidates_of(depth, rgb, camera, config, workspace, explanation, frame);
-    // On the depth the search read; it returns how many failed, for the explanation.
-    const int blocked = apply_clearance(candidates, frame.depth, camera, config);
-    if (explanation) explanation->clearance_rejected = blocked;
+    // Clearance on the depth the search read: on every candidate when it is required (those that
+    // fail are dropped before they lend support to others), else on the grasps returned only.
+    const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, config) : 0;
+    if (explanation) explanation->clearance_rejected = dropped;
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
+    if (!config.require_clearance) {
+        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, config);
+    }
     if (camera) {
         // The pose from the depth the search read: filled and smoothed where it was conditioned.
         for (Grasp& g : grasps) attach_pose(g, frame.depth, *camera);

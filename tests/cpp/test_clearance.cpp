@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -253,28 +254,44 @@ TEST(Clearance, WithoutACameraTheSameTestRunsInPixels) {
     EXPECT_FALSE(checked(s, wide, false).clearance_passed);
 }
 
-TEST(Clearance, ApplyDropsTheFailingCandidatesOnlyWhenRequiredAndCountsThem) {
+TEST(Clearance, DropBlockedErasesTheFailingCandidatesAndCountsThem) {
     Scene s = block_and({});
     s.boxes.push_back(neighbour(s, 0.02));
     s.render();
     const Camera camera = test::camera_for(s, kFx);
     Config wide;
     wide.clearance_margin_m = 0.05;
-    wide.require_clearance = true;
     Candidate free_side = across_block(s);
     free_side.p1 = {free_side.p1.x(), free_side.p1.y() - 10};  // a second candidate, shifted along v
     free_side.p2 = {free_side.p2.x(), free_side.p2.y() - 10};
     free_side.center.y() -= 10;
     std::vector<Candidate> candidates = {across_block(s), free_side};
-    EXPECT_EQ(apply_clearance(candidates, s.depth_view(), camera, Config{}), 0);
-    EXPECT_EQ(candidates.size(), 2u);
-    EXPECT_EQ(apply_clearance(candidates, s.depth_view(), camera, wide), 2);
+    EXPECT_EQ(drop_blocked(candidates, s.depth_view(), camera, Config{}), 0);
+    ASSERT_EQ(candidates.size(), 2u);
+    EXPECT_TRUE(candidates[0].clearance_passed && candidates[1].clearance_passed);
+    EXPECT_EQ(drop_blocked(candidates, s.depth_view(), camera, wide), 2);
     EXPECT_TRUE(candidates.empty());
-    candidates = {across_block(s)};
-    wide.require_clearance = false;
-    EXPECT_EQ(apply_clearance(candidates, s.depth_view(), camera, wide), 1);
-    ASSERT_EQ(candidates.size(), 1u);
-    EXPECT_FALSE(candidates[0].clearance_passed);
+}
+
+// Required, the blocked candidates are dropped and counted; not required, every grasp returned
+// still reports its clearance, and nothing is dropped.
+TEST(Clearance, FindGraspDropsBlockedCandidatesOnlyWhenRequired) {
+    Scene s = block_and({});
+    s.boxes.push_back(neighbour(s, 0.02));
+    s.render();
+    const Camera camera = test::camera_for(s, kFx);
+    Config wide;
+    wide.clearance_margin_m = 0.05;
+    Explanation reported, required;
+    const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), camera, wide, 50, thread_workspace(), &reported);
+    EXPECT_EQ(reported.clearance_rejected, 0);
+    const auto blocked =
+        std::count_if(grasps.begin(), grasps.end(), [](const Grasp& g) { return !g.clearance_passed; });
+    ASSERT_GT(blocked, 0);
+    wide.require_clearance = true;
+    const auto kept = find_grasp(s.depth_view(), s.rgb_view(), camera, wide, 50, thread_workspace(), &required);
+    EXPECT_GT(required.clearance_rejected, 0);
+    EXPECT_TRUE(std::all_of(kept.begin(), kept.end(), [](const Grasp& g) { return g.clearance_passed; }));
 }
 
 TEST(Clearance, FindGraspReportsTheClearanceOfEveryGrasp) {

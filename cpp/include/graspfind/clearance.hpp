@@ -26,10 +26,12 @@
 // closing depth is the least depth read there less the contacts' mean depth (at most
 // finger_depth_m), against the same min_closing_depth_m.
 //
-// The test reads O(finger footprint in pixels) depths a candidate. find_grasp runs it on every
-// candidate before scoring: with Config::require_clearance (off by default, README) the candidates
-// that fail are dropped there, so they neither become grasps nor lend their support to the
-// similar grasps beside them (a grasp whose neighbours collide is one a small error breaks).
+// The test reads O(finger footprint in pixels) depths a candidate, and builds its grasp frame:
+// the costliest step a candidate takes. With Config::require_clearance (off by default, README)
+// find_grasp runs it on every candidate before scoring and drops those that fail, so they neither
+// become grasps nor lend their support to the similar grasps beside them (a grasp whose
+// neighbours collide is one a small error breaks). Without it, only the grasps it returns are
+// tested, for their report: the same figures, at n_best tests a frame instead of thousands.
 #pragma once
 
 #include "graspfind/types.hpp"
@@ -47,9 +49,9 @@ namespace graspfind {
 void check_clearance(Candidate& candidate, const DepthView& depth, const std::optional<Camera>& camera,
                      const Config& config);
 
-// check_clearance on every candidate; with config.require_clearance the failing ones are erased
-// (the others keep their order). Returns how many failed, erased or not.
-int apply_clearance(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
-                    const Config& config);
+// check_clearance on every candidate, and the failing ones erased (the others keep their order).
+// Returns how many were erased.
+int drop_blocked(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
+                 const Config& config);
 
 }  // namespace graspfind
