@@ -27,6 +27,11 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   target_sources(graspfind_core PRIVATE ${GRASPFIND_AVX2_KERNELS})
   set_source_files_properties(${GRASPFIND_AVX2_KERNELS} PROPERTIES COMPILE_OPTIONS -mavx2)
 endif()
+# The frame conditioning's whole-image loops (hole marking, blending) vectorise only where the
+# compiler may assume that a float comparison does not trap: the core never enables FP traps.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(src/conditioning.cpp src/pipeline.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()
 add_library(graspfind::core ALIAS graspfind_core)
 target_include_directories(graspfind_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(graspfind_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

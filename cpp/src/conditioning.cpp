@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <type_traits>
 
 namespace graspfind {
 namespace {
@@ -25,12 +26,23 @@ constexpr int kPatchSpacingPx = 32;
 // The RMS residual of the least-squares plane through a full patch's inverse depths at (r, c),
 // or a negative number where a reading is missing. On the square grid of offsets the normal
 // equations are diagonal: w = mean + a du + b dv with a = sum(du w) / sum(du^2), likewise b.
+// T is the element type read through row pointers where the rows are arrays of it (the patches
+// read some 100,000 pixels a frame: DepthView::at's switch on the type is a third of the time),
+// void to read through at().
+template <typename T>
 double patch_rms(const DepthView& depth, int r, int c) {
     double sum_w = 0.0, sum_uw = 0.0, sum_vw = 0.0, sum_ww = 0.0, sum_uu = 0.0;
     int n = 0;
     for (int dv = -kPatchHalfPx; dv <= kPatchHalfPx; dv += kPatchStridePx) {
+        [[maybe_unused]] const T* row = nullptr;
+        if constexpr (!std::is_void_v<T>) row = depth.row<T>(r + dv);
         for (int du = -kPatchHalfPx; du <= kPatchHalfPx; du += kPatchStridePx) {
-            const double z = depth.at(r + dv, c + du);
+            double z;
+            if constexpr (std::is_void_v<T>) {
+                z = depth.at(r + dv, c + du);
+            } else {
+                z = static_cast<double>(row[c + du]);
+            }
             if (!valid_depth(z)) return -1.0;
             const double w = 1.0 / z;
             sum_w += w;
@@ -65,9 +77,12 @@ std::vector<int> patch_centres(int n) {
 NoiseEstimate estimate_noise(const DepthView& depth) {
     std::vector<double> rms, depths;
     const std::vector<int> rows = patch_centres(depth.rows), cols = patch_centres(depth.cols);
+    const bool by_rows = depth.rows_contiguous(), floats = depth.type == DepthType::float32;
     for (const int r : rows) {
         for (const int c : cols) {
-            const double patch = patch_rms(depth, r, c);
+            const double patch = !by_rows ? patch_rms<void>(depth, r, c)
+                                 : floats ? patch_rms<float>(depth, r, c)
+                                          : patch_rms<double>(depth, r, c);
             if (patch < 0.0) continue;
             rms.push_back(patch);
             depths.push_back(depth.at(r, c));
@@ -94,6 +109,10 @@ struct HolePlanes {
     std::vector<float>& out;
     std::vector<int>& run;
     int rows, cols;
+    // The rows and columns with a hole: the passes after the copy read only those (a sensor's
+    // frame has holes on a few percent of its pixels, mostly beside its edges).
+    std::vector<unsigned char> row_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(rows), 0);
+    std::vector<unsigned char> column_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(cols), 0);
 
     std::size_t index(int r, int c) const {
         return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
@@ -116,25 +135,47 @@ struct HolePlanes {
 int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
     int holes = 0;
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
+    unsigned char* column_has_hole = p.column_has_hole.data();
     for (int r = 0; r < p.rows; ++r) {
         const float* row = float_rows ? depth.row<float>(r) : nullptr;
         float* o = p.out.data() + p.index(r, 0);
         int* n = p.run.data() + p.index(r, 0);
-        for (int c = 0; c < p.cols; ++c) {  // without a branch on the reading: holes come at random
-            const double z = float_rows ? static_cast<double>(row[c]) : depth.at(r, c);
-            const bool valid = valid_depth(z);
-            o[c] = valid ? static_cast<float>(z) : 0.0f;
-            n[c] = valid ? 0 : INT_MAX;
-            holes += valid ? 0 : 1;
+        int row_holes = 0;
+        // Without a branch on the reading (holes come at random), and in float where the rows are
+        // float arrays so that the compiler vectorises it: valid_depth's test, since no float lies
+        // between 1e30 and 1e30f.
+        const auto mark = [&](int c, float z, int hole) {
+            o[c] = hole ? 0.0f : z;
+            n[c] = hole ? INT_MAX : 0;
+            row_holes += hole;
+            column_has_hole[c] |= static_cast<unsigned char>(hole);
+        };
+        if (float_rows) {
+            for (int c = 0; c < p.cols; ++c) mark(c, row[c], 1 - ((row[c] > 0.0f) & (row[c] < 1e30f)));
+        } else {
+            for (int c = 0; c < p.cols; ++c) {
+                const double z = depth.at(r, c);
+                mark(c, static_cast<float>(z), valid_depth(z) ? 0 : 1);
+            }
         }
+        p.row_has_hole[static_cast<std::size_t>(r)] = row_holes > 0 ? 1 : 0;
+        holes += row_holes;
     }
     return holes;
 }
 
 void fill_row_runs(HolePlanes& p) {
     for (int r = 0; r < p.rows; ++r) {
+        if (!p.row_has_hole[static_cast<std::size_t>(r)]) continue;
+        const int* run = p.run.data() + p.index(r, 0);
         for (int c = 0; c < p.cols;) {
-            if (p.run[p.index(r, c)] == 0) {
+            // Readings are skipped 8 at a time, an OR of 8 that the compiler vectorises: most of a
+            // row is readings, and a branch a pixel was most of a noisy frame's filling.
+            while (c + 8 <= p.cols && (run[c] | run[c + 1] | run[c + 2] | run[c + 3] | run[c + 4] | run[c + 5] |
+                                       run[c + 6] | run[c + 7]) == 0) {
+                c += 8;
+            }
+            if (run[c] == 0) {
                 ++c;
                 continue;
             }
@@ -153,6 +194,8 @@ void fill_column_runs(HolePlanes& p) {
     constexpr int kBlock = 16;
     for (int c0 = 0; c0 < p.cols; c0 += kBlock) {
         const int width = std::min(kBlock, p.cols - c0);
+        const auto block = p.column_has_hole.begin() + c0;
+        if (std::none_of(block, block + width, [](unsigned char h) { return h != 0; })) continue;
         int start[kBlock];
         std::fill(start, start + kBlock, -2);
         for (int r = 0; r < p.rows; ++r) {
@@ -171,6 +214,20 @@ void fill_column_runs(HolePlanes& p) {
     }
 }
 
+// Each pixel that has a reading, is away from the edges (keep is 0) and has readings in its
+// window takes their mean (sum / count). Arithmetic, not a branch, and restrict pointers, so that
+// the divisions vectorise: w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z
+// is then exactly one of the two (both finite: count < 1 only where no mean is taken).
+void blend_row(float* __restrict row, const float* __restrict sum, const float* __restrict count,
+               const std::uint8_t* __restrict keep, int cols) {
+    for (int c = 0; c < cols; ++c) {
+        const float z = row[c], n = count[c];  // copies: std::max of an array's element is a branch
+        const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
+        const float mean = sum[c] / std::max(n, 1.0f);
+        row[c] = w * mean + (1.0f - w) * z;
+    }
+}
+
 }  // namespace
 
 FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
@@ -182,7 +239,11 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
     fill_row_runs(planes);
     fill_column_runs(planes);
     int filled = 0;
-    for (const int length : run) filled += (length != 0 && length != INT_MAX) ? 1 : 0;
+    for (int r = 0; r < depth.rows; ++r) {
+        if (!planes.row_has_hole[static_cast<std::size_t>(r)]) continue;
+        const int* length = run.data() + planes.index(r, 0);
+        for (int c = 0; c < depth.cols; ++c) filled += (length[c] != 0 && length[c] != INT_MAX) ? 1 : 0;
+    }
     return {holes, filled};
 }
 
@@ -205,12 +266,8 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     cv::boxFilter(z, scratch.sum, CV_32F, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
     cv::boxFilter(scratch.valid, scratch.count, CV_32F, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
     for (int r = 0; r < rows; ++r) {
-        float* row = z.ptr<float>(r);
-        const float *s = scratch.sum.ptr<float>(r), *k = scratch.count.ptr<float>(r);
-        const std::uint8_t* keep = scratch.near_edge.ptr<std::uint8_t>(r);
-        for (int c = 0; c < cols; ++c) {
-            if (row[c] > 0.0f && keep[c] == 0 && k[c] > 0.5f) row[c] = s[c] / k[c];
-        }
+        blend_row(z.ptr<float>(r), scratch.sum.ptr<float>(r), scratch.count.ptr<float>(r),
+                  scratch.near_edge.ptr<std::uint8_t>(r), cols);
     }
 }
 

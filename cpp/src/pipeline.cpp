@@ -70,12 +70,17 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
 
 namespace {
 
-// Whether every pixel has a reading (the first hole ends the scan): then no hole needs filling.
+// Whether every pixel has a reading (a row with a hole ends the scan): then no hole needs filling.
 bool all_valid(const DepthView& depth) {
     for (int r = 0; r < depth.rows; ++r) {
         if (depth.type == DepthType::float32 && depth.rows_contiguous()) {
+            // A whole row without a branch a pixel, so the compiler vectorises it: this scan is
+            // the one pass a clean frame gets, and all_of's early exit cost a sixth of such a frame.
+            // In float the test is valid_depth's: no float lies between 1e30 and 1e30f.
             const float* row = depth.row<float>(r);
-            if (!std::all_of(row, row + depth.cols, [](float z) { return valid_depth(z); })) return false;
+            int valid = 0;
+            for (int c = 0; c < depth.cols; ++c) valid += (row[c] > 0.0f) & (row[c] < 1e30f);
+            if (valid != depth.cols) return false;
         } else {
             for (int c = 0; c < depth.cols; ++c) {
                 if (!valid_depth(depth.at(r, c))) return false;
