@@ -218,10 +218,11 @@ void fill_column_runs(HolePlanes& p) {
 // window takes their mean (sum / count). Arithmetic, not a branch, and restrict pointers, so that
 // the divisions vectorise: w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z
 // is then exactly one of the two (both finite: count < 1 only where no mean is taken).
-void blend_row(float* __restrict row, const float* __restrict sum, const float* __restrict count,
+void blend_row(float* __restrict row, const float* __restrict sum, const std::uint16_t* __restrict count,
                const std::uint8_t* __restrict keep, int cols) {
     for (int c = 0; c < cols; ++c) {
-        const float z = row[c], n = count[c];  // copies: std::max of an array's element is a branch
+        // Copies: std::max of an array's element is a branch.
+        const float z = row[c], n = static_cast<float>(count[c]);
         const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
         const float mean = sum[c] / std::max(n, 1.0f);
         row[c] = w * mean + (1.0f - w) * z;
@@ -255,8 +256,8 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     scratch.valid.create(rows, cols);
     for (int r = 0; r < rows; ++r) {
         const float* row = z.ptr<float>(r);
-        float* v = scratch.valid.ptr<float>(r);
-        for (int c = 0; c < cols; ++c) v[c] = row[c] > 0.0f ? 1.0f : 0.0f;
+        std::uint8_t* v = scratch.valid.ptr<std::uint8_t>(r);
+        for (int c = 0; c < cols; ++c) v[c] = row[c] > 0.0f ? 1 : 0;
     }
     scratch.near_edge.create(rows, cols);
     scratch.near_edge.setTo(0);
@@ -264,9 +265,11 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     const int side = 2 * radius + 1;
     cv::dilate(scratch.near_edge, scratch.near_edge, cv::getStructuringElement(cv::MORPH_RECT, {side, side}));
     cv::boxFilter(z, scratch.sum, CV_32F, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
-    cv::boxFilter(scratch.valid, scratch.count, CV_32F, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
+    // The readings a window counts, in integers: exact, and OpenCV's 8-bit box filter is some
+    // twice as fast as its float one (the float sum is the smoothing's costliest pass).
+    cv::boxFilter(scratch.valid, scratch.count, CV_16U, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
     for (int r = 0; r < rows; ++r) {
-        blend_row(z.ptr<float>(r), scratch.sum.ptr<float>(r), scratch.count.ptr<float>(r),
+        blend_row(z.ptr<float>(r), scratch.sum.ptr<float>(r), scratch.count.ptr<std::uint16_t>(r),
                   scratch.near_edge.ptr<std::uint8_t>(r), cols);
     }
 }

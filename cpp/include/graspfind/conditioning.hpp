@@ -62,8 +62,9 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
 // Flat faces lose noise by the window's side; steps keep their place and height.
 // `scratch` keeps the planes it needs across frames (a kept one allocates nothing after the first).
 struct SmoothingScratch {
-    cv::Mat1f valid, sum, count;
-    cv::Mat1b near_edge;
+    cv::Mat1f sum;
+    cv::Mat1b valid, near_edge;
+    cv::Mat_<std::uint16_t> count;
 };
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch);
