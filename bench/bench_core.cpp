@@ -11,6 +11,7 @@
 //    fresh child process (this binary re-executed), from /proc/self/status VmHWM after
 //    resetting it through /proc/self/clear_refs.
 // Times are ratios within one run on one machine; nothing here passes or fails on speed.
+#include "graspfind/conditioning.hpp"
 #include "graspfind/gradient.hpp"
 #include "graspfind/io.hpp"
 #include "graspfind/objects.hpp"
@@ -268,14 +269,19 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
         stages.push_back({{"stage", name}, {"timing", to_json(t)}});
         return t;
     };
-    // The stages write into kept buffers, as find_grasp does with its Workspace.
-    stage("find_edges", [&] { gf::find_edges(depth, static_cast<float>(config.edge_threshold), edges); });
-    gf::SupportPlane support;  // fitted on every frame with a camera, as find_grasp does
-    stage("support_plane_for", [&] { support = gf::support_plane_for(depth, rgb, camera, config); });
+    // The stages write into kept buffers, as find_grasp does with its Workspace. The conditioning
+    // (noise estimate, supporting plane, holes filled and noise smoothed where the frame needs it)
+    // gives the depth and the thresholds the later stages use, as in find_grasp.
+    gf::Workspace workspace;
+    gf::ConditionedFrame frame;
+    stage("condition_frame", [&] { frame = gf::condition_frame(depth, config, workspace); });
+    const gf::Config& used = frame.config;
+    stage("find_edges", [&] { gf::find_edges(frame.depth, static_cast<float>(used.edge_threshold), edges); });
     stage("search_pairs", [&] {  // with the gradient tiles and object regions it reads, afresh as on every frame
-        gradient.reset(depth);
-        objects.reset(depth, rgb, config, support);
-        candidates = gf::search_pairs(depth, edges, gradient, objects, camera, config, support);
+        gradient.reset(frame.depth);
+        objects.reset(frame.depth, rgb, used, frame.support);
+        candidates = gf::search_pairs(frame.depth, edges, gradient, objects, camera, used, frame.support, nullptr,
+                                      gf::blend_px_for(frame.noise));
     });
     stage("similarity_for+score_candidates", [&] {
         similarity = gf::similarity_for(candidates, camera, config);
