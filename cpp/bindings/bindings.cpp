@@ -931,6 +931,13 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         "centre, and with numbered each one's rank (1 first). Returns (H, W, 3) uint8 RGB.");
 
     m.def(
+        "text_panel",
+        [](const std::vector<std::string>& lines, int width) { return numpy_of(text_panel(lines, width)); }, "lines"_a,
+        "width"_a,
+        "The lines of text, black on white, wrapped at words to a picture width pixels wide (64 to 16384), as tall "
+        "as they need. Returns (H, width, 3) uint8 RGB.");
+
+    m.def(
         "depth_picture",
         [](const py::array& depth) {
             const DepthView view = depth_view(depth);

@@ -62,8 +62,12 @@ def stages_picture(depth: np.ndarray, rgb: np.ndarray, camera=None, config=None,
     """The four stages side by side, as the report showed them while debugging: the gradient
     magnitude (white at the edge threshold and above), every candidate of the search, the
     candidates that survive suppression ranked by score (up to 20, the report's "score list"),
-    and the n_best grasps; cropped to the part of the frame with candidates."""
+    and the n_best grasps; cropped to the part of the frame with candidates. Below them, the
+    frame's explanation (find_grasp_explained's summary): the readings, the estimated noise and
+    the thresholds it gave, the search's rejections by test, and on an empty result the stage
+    that emptied it."""
     config = config or gf.Config()
+    _, explanation = gf.find_grasp_explained(depth, rgb, camera=camera, config=config, n_best=n_best)
     magnitude = gf.depth_gradient(depth).magnitude
     grey = (np.clip(magnitude / config.edge_threshold, 0, 1) * 255).astype(np.uint8)
     candidates = gf.find_candidates(depth, rgb, camera=camera, config=config)
@@ -84,4 +88,9 @@ def stages_picture(depth: np.ndarray, rgb: np.ndarray, camera=None, config=None,
         u0, u1 = max(int(us.min()) - margin, 0), min(int(us.max()) + margin, depth.shape[1])
         v0, v1 = max(int(vs.min()) - margin, 0), min(int(vs.max()) + margin, depth.shape[0])
         panels = [p[v0:v1, u0:u1] for p in panels]
-    return _tile(panels)
+    tiled = _tile(panels)
+    text = gf.text_panel(explanation.summary().splitlines(), max(tiled.shape[1], 320))
+    out = np.full((tiled.shape[0] + 4 + text.shape[0], max(tiled.shape[1], text.shape[1]), 3), 255, np.uint8)
+    out[: tiled.shape[0], : tiled.shape[1]] = tiled
+    out[tiled.shape[0] + 4 :, : text.shape[1]] = text
+    return out

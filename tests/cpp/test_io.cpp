@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -1043,6 +1044,42 @@ TEST(DrawGraspsIo, DepthPictureIsBrightNearDarkFarAndBlackWithoutReading) {
     EXPECT_GT(near, far);
     EXPECT_GT(far, 0);
     EXPECT_EQ(none, 0);
+}
+
+// The inked columns of a text panel: where some pixel is darker than mid-grey.
+int rightmost_ink(const cv::Mat& panel) {
+    int rightmost = -1;
+    for (int r = 0; r < panel.rows; ++r) {
+        for (int c = 0; c < panel.cols; ++c) {
+            if (panel.at<cv::Vec3b>(r, c)[0] < 128) rightmost = std::max(rightmost, c);
+        }
+    }
+    return rightmost;
+}
+
+TEST(TextPanelIo, WrapsLinesAtWordsToItsWidth) {
+    const cv::Mat one = text_panel({"noise: 1.2 mm"}, 300);
+    ASSERT_EQ(one.type(), CV_8UC3);
+    EXPECT_EQ(one.cols, 300);
+    EXPECT_GE(rightmost_ink(one), 0);
+    std::string long_line = "search: 12 candidates; rejected:";
+    for (int i = 0; i < 12; ++i) long_line += " antipodal 40;";
+    const cv::Mat wrapped = text_panel({long_line}, 300);
+    EXPECT_GT(wrapped.rows, 2 * one.rows);  // a row is one line's height: the line took three or more
+    EXPECT_LT(rightmost_ink(wrapped), 300 - 4);
+    const cv::Mat word = text_panel({std::string(200, 'x')}, 300);  // one word longer than a row is cut
+    EXPECT_GT(word.rows, one.rows);
+    EXPECT_LT(rightmost_ink(word), 300 - 4);
+    const cv::Mat two = text_panel({"a", "", "b"}, 300);  // an empty line keeps its row
+    EXPECT_GT(two.rows, 2 * one.rows);
+    const cv::Mat none = text_panel({}, 300);
+    EXPECT_EQ(none.rows, one.rows);
+    EXPECT_EQ(rightmost_ink(none), -1);
+}
+
+TEST(TextPanelIo, NamesAWidthOutOfRange) {
+    EXPECT_NE(error_of([] { text_panel({"x"}, 10); }).find("width"), std::string::npos);
+    EXPECT_NE(error_of([] { text_panel({"x"}, 100000); }).find("width"), std::string::npos);
 }
 
 }  // namespace

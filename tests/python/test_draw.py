@@ -83,10 +83,45 @@ def test_depth_picture_is_near_bright_far_dark_and_black_without_reading():
     assert picture[0, 0, 0] > picture[0, 1, 0] > 0 and picture[0, 2, 0] == 0
 
 
-def test_stages_picture_draws_all_four_panels():
+def explanation_strip(picture, explanation):
+    """The bottom of a stages picture, and the text panel of the explanation it should show."""
+    text = gf.text_panel(explanation.summary().splitlines(), picture.shape[1])
+    return picture[picture.shape[0] - text.shape[0] :, : text.shape[1]], text
+
+
+def test_stages_picture_shows_the_four_panels_and_the_frame_explanation():
     depth, rgb = block_scene((255, 128, 0))
     picture = stages_picture(depth, rgb, CAMERA)
-    assert picture.ndim == 3 and picture.shape[2] == 3
+    grasps, explanation = gf.find_grasp_explained(depth, rgb, camera=CAMERA)
+    assert grasps and picture.dtype == np.uint8
+    strip, text = explanation_strip(picture, explanation)
+    np.testing.assert_array_equal(strip, text)
+    panels = picture[: picture.shape[0] - text.shape[0] - 4]
+    half = (panels.shape[0] - 4) // 2
+    best = panels[half + 4 :, (panels.shape[1] - 4) // 2 + 4 :]  # the fourth panel: the n_best grasps, red jaws
+    assert ((best[..., 0] == 255) & (best[..., 1] == 0)).sum() > 20
+
+
+def test_stages_picture_of_an_empty_result_names_the_stage_that_emptied_it():
+    depth = np.full((120, 160), 0.6, np.float32)  # a bare table: no edge
+    picture = stages_picture(depth, None, CAMERA)
+    grasps, explanation = gf.find_grasp_explained(depth, None, camera=CAMERA)
+    assert not grasps and explanation.emptied_by == "edges"
+    assert "emptied by the edges stage" in explanation.summary()
+    strip, text = explanation_strip(picture, explanation)
+    np.testing.assert_array_equal(strip, text)
+
+
+def test_text_panel_wraps_to_its_width_and_names_a_bad_width():
+    short = gf.text_panel(["noise: 1.2 mm"], 320)
+    long = gf.text_panel(["search: 12 candidates; rejected: " + "antipodal 40; " * 12], 320)
+    assert short.shape[1] == long.shape[1] == 320 and long.shape[0] > 2 * short.shape[0]
+    inked = long.min(axis=2) < 128
+    assert inked.any() and not inked[:, -4:].any()  # nothing runs past the right margin
+    blank = gf.text_panel([], 320)
+    assert blank.shape == short.shape and (blank == 255).all()  # one empty row
+    with pytest.raises(ValueError, match="width"):
+        gf.text_panel(["x"], 10)
 
 
 def test_python_draws_exactly_what_the_cli_draws(tmp_path):

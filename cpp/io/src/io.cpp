@@ -753,6 +753,48 @@ cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Grasp>& grasps, bool
     return draw_grasps(image, std::vector<Candidate>(grasps.begin(), grasps.end()), numbered);
 }
 
+cv::Mat text_panel(const std::vector<std::string>& lines, int width) {
+    if (width < 64 || width > 16384) {
+        throw std::invalid_argument("width: must be in [64, 16384] pixels, got " + std::to_string(width));
+    }
+    constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX, kMargin = 6, kLeading = 6;
+    constexpr double kScale = 0.45;
+    int baseline = 0;
+    const int line_height = cv::getTextSize("Ag", kFont, kScale, 1, &baseline).height + baseline + kLeading;
+    const auto fits = [&](const std::string& text) {
+        return cv::getTextSize(text, kFont, kScale, 1, &baseline).width <= width - 2 * kMargin;
+    };
+    // Word wrap: a word too long for a row of its own is cut where it stops fitting.
+    std::vector<std::string> rows;
+    for (const std::string& line : lines) {
+        std::istringstream words(line);
+        std::string row, word;
+        while (words >> word) {
+            const std::string longer = row.empty() ? word : row + " " + word;
+            if (fits(longer)) {
+                row = longer;
+                continue;
+            }
+            if (!row.empty()) rows.push_back(row);
+            row = word;
+            while (!fits(row) && row.size() > 1) {
+                std::size_t n = row.size() - 1;
+                while (n > 1 && !fits(row.substr(0, n))) --n;
+                rows.push_back(row.substr(0, n));
+                row = row.substr(n);
+            }
+        }
+        rows.push_back(row);  // an empty line keeps its row
+    }
+    if (rows.empty()) rows.emplace_back();
+    cv::Mat out(static_cast<int>(rows.size()) * line_height + 2 * kMargin, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const int y = kMargin + (static_cast<int>(i) + 1) * line_height - baseline - kLeading / 2;
+        cv::putText(out, rows[i], {kMargin, y}, kFont, kScale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    return out;
+}
+
 void write_png(const std::string& path, const cv::Mat& rgb) {
     cv::Mat bgr;
     if (rgb.type() == CV_8UC3) {

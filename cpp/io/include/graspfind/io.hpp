@@ -141,6 +141,12 @@ cv::Mat depth_picture(const DepthImage& depth);
 cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Candidate>& grasps, bool numbered = true);
 cv::Mat draw_grasps(const cv::Mat& image, const std::vector<Grasp>& grasps, bool numbered = true);
 
+// Lines of text, black on white, in a picture `width` pixels wide (CV_8UC3, RGB): each line
+// wrapped at word boundaries to the width, as many rows as the text needs (at least one). For
+// pictures that carry their explanation, such as the demo's stages.png. Throws
+// std::invalid_argument naming `width` unless it is in [64, 16384].
+cv::Mat text_panel(const std::vector<std::string>& lines, int width);
+
 // Writes an RGB (or grey) 8-bit image, as PNG for a .png path (OpenCV picks the format by the
 // extension); throws "PATH: cannot write the image" on failure.
 void write_png(const std::string& path, const cv::Mat& rgb);
