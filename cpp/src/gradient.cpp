@@ -278,6 +278,50 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) 
                                      : edges_contiguous<double>(depth, threshold, out);
 }
 
+namespace {
+
+// The central difference along one axis at (r, c) (right or down positive), or NaN where its
+// stencil leaves the image or touches a missing reading.
+double central_difference(const DepthView& depth, int r, int c, int dr, int dc) {
+    const int r0 = r - dr, c0 = c - dc, r1 = r + dr, c1 = c + dc;
+    if (r0 < 0 || c0 < 0 || r1 >= depth.rows || c1 >= depth.cols) return std::nan("");
+    const double before = depth.at(r0, c0), after = depth.at(r1, c1);
+    if (!valid_depth(before) || !valid_depth(after)) return std::nan("");
+    return (after - before) / 2.0;
+}
+
+// The part of the difference d at a pixel that the surface's slope beside it (the differences
+// kSlopeOffsetPx before and after, along the same axis) does not explain. The slope is the smaller
+// of the two where both can be read, the one where only one can (a step beside a hole or near the
+// border keeps its other side's slope), 0 where neither can; a difference pointing the other way
+// (a ridge or a trough, not a slope) counts 0.
+double step_part(const DepthView& depth, int r, int c, int dr, int dc, double d) {
+    double slope = std::numeric_limits<double>::infinity();
+    for (const int side : {-kSlopeOffsetPx, kSlopeOffsetPx}) {
+        const double beside = central_difference(depth, r + side * dr, c + side * dc, dr, dc);
+        if (std::isnan(beside)) continue;
+        slope = std::min(slope, beside * d > 0.0 ? std::abs(beside) : 0.0);
+    }
+    return std::isinf(slope) ? std::abs(d) : std::max(0.0, std::abs(d) - slope);
+}
+
+}  // namespace
+
+void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges) {
+    const double t = threshold;
+    edges.erase(std::remove_if(edges.begin(), edges.end(),
+                               [&](int e) {
+                                   const int r = e / depth.cols, c = e % depth.cols;
+                                   const double dx = central_difference(depth, r, c, 0, 1);
+                                   const double dy = central_difference(depth, r, c, 1, 0);
+                                   if (std::isnan(dx) || std::isnan(dy)) return false;  // not find_edges'
+                                   const double x = step_part(depth, r, c, 0, 1, dx);
+                                   const double y = step_part(depth, r, c, 1, 0, dy);
+                                   return x * x + y * y < t * t;
+                               }),
+                edges.end());
+}
+
 void GradientTiles::reset(const DepthView& depth) {
     depth_ = depth;
     create_planes(depth, planes_, false);

@@ -167,6 +167,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
     find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
+    keep_steps(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).

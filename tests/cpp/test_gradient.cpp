@@ -302,6 +302,86 @@ TEST(FindEdges, AStepIsFoundOnBothSidesAndNowhereElse) {
     EXPECT_EQ(edges, expected);
 }
 
+// keep_steps on find_edges' list of a frame at the report's threshold.
+std::vector<int> steps_of(const test::Scene& s, float threshold = 0.015f) {
+    std::vector<int> edges;
+    find_edges(s.depth_view(), threshold, edges);
+    keep_steps(s.depth_view(), threshold, edges);
+    return edges;
+}
+
+TEST(KeepSteps, AGrazingPlaneHasNoStepWhereverItsGradientPassesTheThreshold) {
+    test::Scene s;  // a table 2 cm deeper every pixel down: 20 mm/px, above the 15 mm/px threshold
+    s.tilt_dv = 0.02;
+    s.tilt_du = 0.004;
+    s.render();
+    std::vector<int> edges;
+    find_edges(s.depth_view(), 0.015f, edges);
+    EXPECT_GT(edges.size(), 10000u);
+    EXPECT_TRUE(steps_of(s).empty());
+}
+
+TEST(KeepSteps, ABoxOnAGrazingPlaneKeepsItsStepsOnBothSides) {
+    test::Scene s;
+    s.tilt_dv = 0.02;
+    s.boxes.push_back({80.0, 60.0, 40.0, 30.0, 0.0, 0.1});
+    s.render();
+    std::vector<int> edges;
+    find_edges(s.depth_view(), 0.015f, edges);
+    const std::vector<int> steps = steps_of(s);
+    ASSERT_FALSE(steps.empty());
+    EXPECT_LT(steps.size() * 5, edges.size());  // the plane's edges are gone
+    // What stays lies on the box's outline or within kSlopeOffsetPx of it, where the plane's pixel
+    // reads the step on one side: a band the search rejects, not the whole plane.
+    const auto near = [](int x, int line) { return std::abs(x - line) <= kSlopeOffsetPx + 1; };
+    for (const int e : steps) {
+        const int u = e % s.cols, v = e / s.cols;
+        const bool across_u = (near(u, 60) || near(u, 100)) && near(std::clamp(v, 45, 75), v);
+        const bool across_v = (near(v, 45) || near(v, 75)) && near(std::clamp(u, 60, 100), u);
+        EXPECT_TRUE(across_u || across_v) << "a step at (" << u << ", " << v << ")";
+    }
+    for (const int u : {59, 60, 100, 101}) {  // the left and right sides, each on both of its pixels
+        EXPECT_NE(std::find(steps.begin(), steps.end(), 60 * s.cols + u), steps.end()) << "u = " << u;
+    }
+}
+
+TEST(KeepSteps, KeepsEveryEdgeOfBoxesOnAFlatTable) {
+    test::Scene s;
+    s.boxes.push_back({50.0, 60.0, 30.0, 40.0, 0.3, 0.05});
+    s.boxes.push_back({115.0, 55.0, 25.0, 25.0, 0.0, 0.08, 255, 128, 0, true});
+    s.render();
+    std::vector<int> edges;
+    find_edges(s.depth_view(), 0.015f, edges);
+    ASSERT_FALSE(edges.empty());
+    EXPECT_EQ(steps_of(s), edges);
+}
+
+TEST(KeepSteps, KeepsAStepThatASensorBlendedOverTwoPixels) {
+    test::Scene s;
+    s.boxes.push_back({80.0, 60.0, 40.0, 40.0, 0.0, 0.1});
+    s.render();
+    for (int v = 0; v < s.rows; ++v) {  // the box's right side as a ramp: 2 pixels between 0.5 and 0.6 m
+        s.at(100, v) = 0.5333f;
+        s.at(101, v) = 0.5667f;
+    }
+    const std::vector<int> steps = steps_of(s);
+    for (const int u : {100, 101}) EXPECT_NE(std::find(steps.begin(), steps.end(), 60 * s.cols + u), steps.end());
+}
+
+TEST(KeepSteps, KeepsAnEdgeWhoseSurroundingsCannotBeRead) {
+    // A 10 cm step between columns 79 and 80 with holes at columns 74-75 and 84-85: the differences
+    // kSlopeOffsetPx to either side of both step pixels touch a hole, so no slope can be read and
+    // the step stays, as it does where the slope can be read on one side only.
+    test::Scene s;
+    s.render();
+    for (int v = 0; v < s.rows; ++v) {
+        for (int u = 80; u < s.cols; ++u) s.at(u, v) -= 0.1f;
+        for (const int u : {74, 75, 84, 85}) s.at(u, v) = 0.0f;
+    }
+    const std::vector<int> steps = steps_of(s);
+    for (const int u : {79, 80}) EXPECT_NE(std::find(steps.begin(), steps.end(), 60 * s.cols + u), steps.end());
+}
+
 TEST(GradientTiles, AResetForgetsTheLastFramesTiles) {
     const auto a = ramp(20, 40, 0.01, 0.0, 1.0), b = ramp(20, 40, 0.0, 0.02, 1.0);
     GradientTiles tiles;

@@ -40,6 +40,20 @@ void depth_gradient(const DepthView& depth, Gradient& out, bool with_direction =
 // rest (the edges and a few near them) get the exact arithmetic.
 void find_edges(const DepthView& depth, float threshold, std::vector<int>& out);
 
+// How far beside an edge pixel keep_steps reads the surface's own slope: past a step that a
+// sensor blends over two pixels (blend_px_for), so the slope read is the surface's, not the step's.
+constexpr int kSlopeOffsetPx = 5;
+
+// Keeps the edge pixels (find_edges' list, in place, order kept) that are steps, not slopes. A
+// surface seen at a grazing angle, such as a table 60-70 degrees off the optical axis, has a
+// gradient above any fixed threshold on thousands of pixels with no step among them. An edge
+// pixel stays where its gradient exceeds the surface's own slope beside it by `threshold`: per
+// axis, the slope is the smaller of the central differences kSlopeOffsetPx before and after it
+// that can be read (off the image or beside a missing reading one cannot: the other decides, and
+// with neither the edge stays), one pointing the other way counting 0. So a step between two
+// slopes, or between a slope and a flat face, or beside a hole, stays; a plane does not.
+void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges);
+
 // depth_gradient's gx and gy computed only where they are read: in tiles of kTileRows x
 // kTileCols pixels, each the first time a window touching it is required, with depth_gradient's
 // own arithmetic, so every value read equals depth_gradient's to the bit. The search reads the
