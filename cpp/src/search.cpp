@@ -15,7 +15,7 @@
 #include <string>
 #include <utility>
 
-// About 370 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
+// About 490 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
 // the surface tests) share the frame's state (normals, plane, limits, counts) and run per edge
 // pixel on the hot path; split over files they would pass that state through every call. The
 // normals, the walk and the object regions, which stand alone, have their own units.
@@ -83,7 +83,8 @@ public:
           config_(config),
           rows_(depth.rows),
           cols_(depth.cols),
-          cone_sine_(std::sin(std::atan(config.friction_coef))),
+          cone_angle_(std::atan(config.friction_coef)),
+          cone_sine_(std::sin(cone_angle_)),
           diagonal_px_(std::hypot(depth.rows, depth.cols)),
           min_cos_to_support_(std::cos(config.max_surface_slope)),
           normals_(depth, gradient, camera, config),
@@ -189,6 +190,7 @@ private:
         // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
         // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
         const Contact p1{r, c, *n1, z1, Eigen::Vector2d(-n1->v, n1->u)};
+        if (const auto level = on_contour(p1)) return across_curved_body(p1, *level, limits);
         const Eigen::Vector2d at(c, r), inward(-n1->u, -n1->v);
         const std::optional<Plane> plane = surface_beside(p1);
         if (plane && support_normal_ && std::abs(plane->normal.dot(*support_normal_)) < min_cos_to_support_ &&
@@ -242,13 +244,13 @@ private:
     // fell.last_v) is the partner p2, if the normal there is opposite to p1's and both contacts
     // pass the physics.
     std::optional<Candidate> partner(const Contact& p1, const Limits& limits, const std::optional<Plane>& plane,
-                                     const Walk& w, const Fall& fell) const {
+                                     const Walk& w, const Fall& fell, bool creases = true) const {
         const int r = p1.r, c = p1.c, u = fell.u, v = fell.v, last_u = fell.last_u, last_v = fell.last_v;
         // At a step edge the normal is read where the depth changes, at (u, v), expecting it
         // opposite to p1's; a diagonal walk can step over the edge's one-pixel outer band, so
         // look around (u, v) for it. At a crease (no step edge there) it is read one pixel
         // further, on the side face, from the planes' inverse-depth difference.
-        const bool crease = plane && !edge_within_one(v, u);
+        const bool crease = creases && plane && !edge_within_one(v, u);
         const int cu = round_to_int(c + w.su * (fell.k + 1));
         const int cv = round_to_int(r + w.sv * (fell.k + 1));
         if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return rejected(&SearchCounts::border);
@@ -295,6 +297,114 @@ private:
         }
         if (is_fixture(cand)) return rejected(&SearchCounts::fixture);
         return cand;
+    }
+
+    // Where p1 lies on a curved body's occluding contour (a lying cylinder, a bottle, a mug's
+    // body, a toy, seen from above), the surface there runs along the view ray and its normal
+    // lies across the approach: the contact a pad closing level with the table needs, and one
+    // the flat test (the surface beside p1 within max_surface_slope of the table) rejects. The
+    // pair is then tested in the level plane through p1 (the supporting plane's normal, found
+    // with a camera): a walk over the body's crest to the first pixel beyond its far contour
+    // (walk_over_crest), the partner's tests as on a flat top, and at both contacts the surface's
+    // slope against the closing line (along_view_at_contour). A top face's edge is no contour (the
+    // surface runs along the closing line there), nor is a plane seen at an angle.
+    struct Level {
+        Plane plane;
+        Eigen::Vector2d walk;  //!< the image direction square to the edge in the level plane
+    };
+    std::optional<Level> on_contour(const Contact& p1) const {
+        if (!camera_ || !support_normal_) return std::nullopt;
+        const auto x1 = point_at(depth_, *camera_, p1.c, p1.r);
+        if (!x1) return std::nullopt;
+        const Eigen::Vector2d at(p1.c, p1.r), inward(-p1.normal.u, -p1.normal.v);
+        Level level{Plane{*support_normal_, *x1, ray_plane(*camera_, at, *support_normal_, *x1),
+                          ray_plane(*camera_, at + p1.tangent, *support_normal_, *x1)},
+                    inward};
+        if (const auto d = perpendicular_in_plane(*camera_, at, level.plane.at_p1, level.plane.at_along, inward,
+                                                  level.plane.normal)) {
+            level.walk = *d;
+        }
+        const auto ahead = ray_plane(*camera_, at + level.walk, *support_normal_, *x1);
+        if (!ahead || !along_view_at_contour(at, level.walk, *x1, *ahead)) return std::nullopt;
+        return level;
+    }
+
+    std::optional<Candidate> across_curved_body(const Contact& p1, const Level& level, const Limits& limits) const {
+        const Eigen::Vector2d walk = level.walk;
+        const double dominant = std::max(std::abs(walk.x()), std::abs(walk.y()));
+        const Walk w{p1.r,
+                     p1.c,
+                     walk.x() / dominant,
+                     walk.y() / dominant,
+                     1.0 / dominant,
+                     static_cast<int>(limits.max_px * dominant),
+                     p1.z,
+                     config_.flatness_tolerance_m};
+        Fall fell;
+        const WalkEnd end = walk_over_crest(w, fell);
+        if (end != WalkEnd::fell) return rejected(walk_rejection(end));
+        const Eigen::Vector3d& x1 = level.plane.point;
+        const auto x2 = point_at(depth_, *camera_, fell.last_u, fell.last_v);
+        if (!x2 || !along_view_at_contour(Eigen::Vector2d(p1.c, p1.r), walk, x1, *x2) ||
+            !along_view_at_contour(Eigen::Vector2d(fell.last_u, fell.last_v), -walk, *x2, x1)) {
+            return rejected(&SearchCounts::partner_corner);
+        }
+        return partner(p1, limits, level.plane, w, fell, false);
+    }
+
+    // Over a convex body seen from outside, the depth along a line across it comes nearer up to
+    // the crest and goes farther after it: the walk from the contour pixel (w.r, w.c) fails
+    // (in_front) where the depth after the crest comes nearer again by more than the tolerance (a
+    // second body, or something on top), and falls at the first pixel farther than the start by
+    // more than the tolerance and than the pixel before it: beyond the far contour. The body must
+    // rise by more than the tolerance above its contour, or it is no curved body (in_front too).
+    WalkEnd walk_over_crest(const Walk& w, Fall& fell) const {
+        double nearest = w.z1, farthest_after_crest = 0.0, previous = w.z1;
+        bool past_crest = false;
+        int last_u = w.c, last_v = w.r;
+        for (int k = 1; k <= w.max_steps + 1; ++k) {
+            const int u = round_to_int(w.c + w.su * k), v = round_to_int(w.r + w.sv * k);
+            if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return WalkEnd::border;
+            const double z = depth_.at(v, u);
+            if (!valid_depth(z)) return WalkEnd::hole;
+            if (z - w.z1 > w.tolerance_m && z - previous > w.tolerance_m) {
+                if (!(w.z1 - nearest > w.tolerance_m)) return WalkEnd::in_front;
+                fell = {k, u, v, last_u, last_v};
+                return WalkEnd::fell;
+            }
+            if (k > w.max_steps) return WalkEnd::too_long;
+            if (!past_crest && z - nearest > w.tolerance_m) past_crest = true;
+            if (past_crest) {
+                if (farthest_after_crest - z > w.tolerance_m) return WalkEnd::in_front;
+                farthest_after_crest = std::max(farthest_after_crest, z);
+            }
+            nearest = std::min(nearest, z);
+            previous = z;
+            last_u = u;
+            last_v = v;
+        }
+        return WalkEnd::too_long;
+    }
+
+    // Whether the surface at the contour contact x (pixel `at`) runs along the view within the
+    // friction cone of the closing line to the other contact: the angle between the closing line
+    // and the plane square to it, of the chord from x to the point a pixel along `inward`, or
+    // (where the pixel's centre lies inside the contour) that angle extrapolated to x from the
+    // next pixel's chord. Over a convex section the chords turn towards the view as they near its
+    // contour, where the surface is tangent to the ray; over a plane they keep its inclination.
+    bool along_view_at_contour(const Eigen::Vector2d& at, const Eigen::Vector2d& inward, const Eigen::Vector3d& x,
+                               const Eigen::Vector3d& other) const {
+        const Eigen::Vector2d in1 = at + inward, in2 = at + 2.0 * inward;
+        const auto y1 = point_at(depth_, *camera_, round_to_int(in1.x()), round_to_int(in1.y()));
+        const auto y2 = point_at(depth_, *camera_, round_to_int(in2.x()), round_to_int(in2.y()));
+        const Eigen::Vector3d closing = other - x;
+        if (!y1 || !y2 || !(closing.norm() > 0.0)) return false;
+        const auto inclination = [&](const Eigen::Vector3d& chord) {
+            const double length = chord.norm() * closing.norm();
+            return length > 0.0 ? std::asin(std::min(1.0, std::abs(chord.dot(closing)) / length)) : M_PI / 2;
+        };
+        const double outer = inclination(*y1 - x), inner = inclination(*y2 - *y1);
+        return std::min(outer, 2.0 * outer - inner) <= cone_angle_;
     }
 
     // Whether the candidate's object is larger across than max_object_size (metres at the
@@ -348,6 +458,7 @@ private:
     const std::optional<Camera>& camera_;
     const Config& config_;
     const int rows_, cols_;
+    const double cone_angle_;
     const double cone_sine_;
     const double diagonal_px_;
     const double min_cos_to_support_;

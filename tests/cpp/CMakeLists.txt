@@ -15,6 +15,7 @@ add_executable(graspfind_tests
   test_simd.cpp
   test_geometry.cpp
   test_normals.cpp
+  test_curved.cpp
   test_poses.cpp
   test_units.cpp
   test_batch.cpp

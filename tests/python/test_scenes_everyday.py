@@ -129,8 +129,9 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
 
 # The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
 # the bin, whose walls, floor and objects form one region larger than max_object_size_m (a
-# fixture, so no grasp), and from a camera 35 degrees off vertical the mugs, duck and teddy.
-MISSES = {"qhigh": {"bin"}, "fixed35": {"mugs_toys", "bin"}}
+# fixture, so no grasp). The mugs, duck and teddy seen 35 degrees off vertical get theirs since
+# the search grasps curved bodies across their contour (across_curved_body in search.cpp).
+MISSES = {"qhigh": {"bin"}, "fixed35": {"bin"}}
 
 
 @pytest.mark.parametrize(
