@@ -9,7 +9,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, object_masks, project
+from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, grasp_pose_to_world, object_masks, project
 from graspfind.sim import objects as sim_objects
 from graspfind.sim.client import DirectClient
 
@@ -152,3 +152,26 @@ def test_find_grasp_returns_grasps_on_the_objects_of_every_kind(view, kind):
 
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():
     assert all(grasps_on_objects(frames(kind, 0)["fixed70"])[0] for kind in ("flush", "upright", "bottles_cans"))
+
+
+def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
+    # Seen from above, a lying cylinder's, capsule's or bottle's outline is its occluding contour,
+    # level with its axis: each body of 4 cm or more across gets a grasp whose width is its
+    # diameter and whose contacts lie within 12 mm above that line (the fingers close 15 mm below
+    # them). Thinner ones rise less above the table at their contour than the edge threshold sees.
+    for seed in SEEDS:
+        frame = frames("lying", seed)["qhigh"]
+        grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=20)
+        masks = object_masks(frame)
+        for obj in frame.objects:
+            diameter = obj.size_m[1]
+            if diameter < 0.04:
+                continue
+            heights = [
+                grasp_pose_to_world(frame.camera_pose_world, np.asarray(g.pose))[2, 3] - frame.table_top_z_m
+                for g in grasps
+                if masks[obj.body_id][int(round(g.center[1])), int(round(g.center[0]))]
+                and abs(g.width_m - diameter) < 0.2 * diameter
+            ]
+            assert heights, (seed, obj.name)
+            assert all(0.0 <= h - diameter / 2 <= 0.012 for h in heights), (seed, obj.name, heights)
