@@ -190,7 +190,11 @@ private:
         // Walk inward, one pixel of the dominant axis per step (no pixel twice): against the
         // image normal, or with a camera along the surface's 3-D perpendicular to the edge.
         const Contact p1{r, c, *n1, z1, Eigen::Vector2d(-n1->v, n1->u)};
-        if (const auto level = on_contour(p1)) return across_curved_body(p1, *level, limits);
+        // A contour pixel that gives no pair across the body is still tried as the edge of a flat
+        // top (a vertical face's edge passes on_contour too), and counted by that test alone.
+        if (const auto level = on_contour(p1)) {
+            if (auto cand = across_curved_body(p1, *level, limits)) return cand;
+        }
         const Eigen::Vector2d at(c, r), inward(-n1->u, -n1->v);
         const std::optional<Plane> plane = surface_beside(p1);
         if (plane && support_normal_ && std::abs(plane->normal.dot(*support_normal_)) < min_cos_to_support_ &&
@@ -329,7 +333,9 @@ private:
         return level;
     }
 
+    // Its rejections are not counted: the flat test that follows counts the pixel.
     std::optional<Candidate> across_curved_body(const Contact& p1, const Level& level, const Limits& limits) const {
+        const QuietCounts quiet(quiet_);
         const Eigen::Vector2d walk = level.walk;
         const double dominant = std::max(std::abs(walk.x()), std::abs(walk.y()));
         const Walk w{p1.r,
@@ -434,7 +440,7 @@ private:
 
     //! No candidate, counted under `reason` when counting.
     std::nullopt_t rejected(long long SearchCounts::*reason) const {
-        if (counts_) ++(counts_->*reason);
+        if (counts_ && !quiet_) ++(counts_->*reason);
         return std::nullopt;
     }
 
@@ -467,7 +473,16 @@ private:
     double support_offset_ = 0.0;
     std::vector<std::uint64_t> edge_bits_;  // bit r * cols + c: (r, c) is an edge pixel
     SearchCounts* counts_;                  // where given, why each edge pixel gave no candidate
-    const int blend_px_;                    // how many pixels at a step a sensor may have blended
+    mutable bool quiet_ = false;            // rejections not counted (a first try of the pixel)
+    // Sets a flag for its lifetime (one run of the search is one thread's).
+    struct QuietCounts {
+        explicit QuietCounts(bool& flag) : flag_(flag) { flag_ = true; }
+        ~QuietCounts() { flag_ = false; }
+        QuietCounts(const QuietCounts&) = delete;
+        QuietCounts& operator=(const QuietCounts&) = delete;
+        bool& flag_;
+    };
+    const int blend_px_;  // how many pixels at a step a sensor may have blended
 };
 
 }  // namespace
