@@ -9,7 +9,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, object_masks, project
+from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, grasp_pose_to_world, object_masks, project
 from graspfind.sim import objects as sim_objects
 from graspfind.sim.client import DirectClient
 
@@ -129,8 +129,9 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
 
 # The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
 # the bin, whose walls, floor and objects form one region larger than max_object_size_m (a
-# fixture, so no grasp), and from a camera 35 degrees off vertical the mugs, duck and teddy.
-MISSES = {"qhigh": {"bin"}, "fixed35": {"mugs_toys", "bin"}}
+# fixture, so no grasp). The mugs, duck and teddy seen 35 degrees off vertical get theirs since
+# the search grasps curved bodies across their contour (across_curved_body in search.cpp).
+MISSES = {"qhigh": {"bin"}, "fixed35": {"bin"}}
 
 
 @pytest.mark.parametrize(
@@ -151,3 +152,26 @@ def test_find_grasp_returns_grasps_on_the_objects_of_every_kind(view, kind):
 
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():
     assert all(grasps_on_objects(frames(kind, 0)["fixed70"])[0] for kind in ("flush", "upright", "bottles_cans"))
+
+
+def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
+    # Seen from above, a lying cylinder's, capsule's or bottle's outline is its occluding contour,
+    # level with its axis: each body of 4 cm or more across gets a grasp whose width is its
+    # diameter and whose contacts lie within 12 mm above that line (the fingers close 15 mm below
+    # them). Thinner ones rise less above the table at their contour than the edge threshold sees.
+    for seed in SEEDS:
+        frame = frames("lying", seed)["qhigh"]
+        grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=20)
+        masks = object_masks(frame)
+        for obj in frame.objects:
+            diameter = obj.size_m[1]
+            if diameter < 0.04:
+                continue
+            heights = [
+                grasp_pose_to_world(frame.camera_pose_world, np.asarray(g.pose))[2, 3] - frame.table_top_z_m
+                for g in grasps
+                if masks[obj.body_id][int(round(g.center[1])), int(round(g.center[0]))]
+                and abs(g.width_m - diameter) < 0.2 * diameter
+            ]
+            assert heights, (seed, obj.name)
+            assert all(0.0 <= h - diameter / 2 <= 0.012 for h in heights), (seed, obj.name, heights)
