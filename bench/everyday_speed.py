@@ -16,23 +16,13 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import time
-
-
-def median_seconds(repeats, call, *args, **kwargs):
-    call(*args, **kwargs)  # warm-up: the workspace's buffers
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call(*args, **kwargs)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main(argv=None) -> int:
     import cv2
     import graspfind_cpp as gf
 
+    from graspfind.bench import median_seconds
     from graspfind.sim import FIXED_VIEWS, VIEWS, EverydayScene
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

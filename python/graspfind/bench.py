@@ -12,6 +12,7 @@ find_grasp times less one. These are figures to read, not tests: nothing fails o
 """
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -40,6 +41,13 @@ def time_call(fn, repeats, warmup=5):
         fn()
         ms.append(1000.0 * (time.perf_counter() - start))
     return {"median_ms": statistics.median(ms), "worst_ms": max(ms), "runs": repeats}
+
+
+def median_seconds(repeats, call, *args, **kwargs):
+    """The median wall time of `repeats` calls of call(*args, **kwargs), after one untimed call
+    (which fills find_grasp's workspace), in seconds: bench/noisy_speed.py's and
+    bench/everyday_speed.py's timer."""
+    return time_call(functools.partial(call, *args, **kwargs), repeats, warmup=1)["median_ms"] / 1e3
 
 
 def check_scores(candidates, camera=None, config=None):

@@ -254,13 +254,24 @@ TEST(Clearance, WithoutACameraTheSameTestRunsInPixels) {
     EXPECT_FALSE(checked(s, wide, false).clearance_passed);
 }
 
-TEST(Clearance, DropBlockedErasesTheFailingCandidatesAndCountsThem) {
+// The block with a neighbour 2 cm away, and a config whose 5 cm margin puts a finger on it.
+Scene block_beside_a_neighbour() {
     Scene s = block_and({});
     s.boxes.push_back(neighbour(s, 0.02));
     s.render();
-    const Camera camera = test::camera_for(s, kFx);
+    return s;
+}
+
+Config margin_of_5_cm() {
     Config wide;
     wide.clearance_margin_m = 0.05;
+    return wide;
+}
+
+TEST(Clearance, DropBlockedErasesTheFailingCandidatesAndCountsThem) {
+    const Scene s = block_beside_a_neighbour();
+    const Camera camera = test::camera_for(s, kFx);
+    const Config wide = margin_of_5_cm();
     Candidate free_side = across_block(s);
     free_side.p1 = {free_side.p1.x(), free_side.p1.y() - 10};  // a second candidate, shifted along v
     free_side.p2 = {free_side.p2.x(), free_side.p2.y() - 10};
@@ -276,12 +287,9 @@ TEST(Clearance, DropBlockedErasesTheFailingCandidatesAndCountsThem) {
 // Required, the blocked candidates are dropped and counted; not required, every grasp returned
 // still reports its clearance, and nothing is dropped.
 TEST(Clearance, FindGraspDropsBlockedCandidatesOnlyWhenRequired) {
-    Scene s = block_and({});
-    s.boxes.push_back(neighbour(s, 0.02));
-    s.render();
+    const Scene s = block_beside_a_neighbour();
     const Camera camera = test::camera_for(s, kFx);
-    Config wide;
-    wide.clearance_margin_m = 0.05;
+    Config wide = margin_of_5_cm();
     Explanation reported, required;
     const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), camera, wide, 50, thread_workspace(), &reported);
     EXPECT_EQ(reported.clearance_rejected, 0);
