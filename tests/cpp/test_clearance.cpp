@@ -290,6 +290,7 @@ TEST(Clearance, FindGraspDropsBlockedCandidatesOnlyWhenRequired) {
     const Scene s = block_beside_a_neighbour();
     const Camera camera = test::camera_for(s, kFx);
     Config wide = margin_of_5_cm();
+    wide.require_clearance = false;
     Explanation reported, required;
     const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), camera, wide, 50, thread_workspace(), &reported);
     EXPECT_EQ(reported.clearance_rejected, 0);

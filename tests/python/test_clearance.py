@@ -20,12 +20,12 @@ def block_and_neighbour(gap_m, fx=500.0, table_m=0.6):
 def test_config_describes_the_gripper_in_metres():
     c = gf.Config()
     assert (c.max_opening_m, c.finger_pad_width_m, c.finger_thickness_m) == (0.10, 0.02, 0.012)
-    # Reported on every grasp, dropping is asked for (README: on and off, measured on the everyday scenes).
-    assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, False)
+    # Candidates whose fingers do not fit are dropped by default (README: on and off, measured on the everyday scenes).
+    assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, True)
     assert c.min_closing_depth_m == 0.005
-    c.require_clearance = True
+    c.require_clearance = False
     back = gf.Config.from_json(c.to_json())
-    assert back.finger_depth_m == c.finger_depth_m and back.require_clearance
+    assert back.finger_depth_m == c.finger_depth_m and not back.require_clearance
 
 
 @pytest.mark.parametrize(
@@ -99,5 +99,11 @@ def test_fingers_stopped_by_a_low_neighbour_close_there_and_pass_when_deep_enoug
     across = [g for g in grasps if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1]  # closing along u
     assert across
     assert all(g.clearance_passed and g.closing_depth_m == pytest.approx(0.008, abs=1e-4) for g in across)
-    stricter = gf.find_grasp(depth, camera=camera, config=gf.Config(min_closing_depth_m=0.01), n_best=20)
-    assert not any(g.clearance_passed for g in stricter if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1)
+    # Asked for 1 cm, the same grasps fail: reported when not required, dropped when required.
+    reported = gf.find_grasp(
+        depth, camera=camera, config=gf.Config(min_closing_depth_m=0.01, require_clearance=False), n_best=20
+    )
+    reported_across = [g for g in reported if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1]
+    assert reported_across and not any(g.clearance_passed for g in reported_across)
+    dropped = gf.find_grasp(depth, camera=camera, config=gf.Config(min_closing_depth_m=0.01), n_best=20)
+    assert not any(abs(np.cos(g.angle)) < 0.1 and g.object_id == 1 for g in dropped)

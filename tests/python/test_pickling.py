@@ -63,7 +63,10 @@ def test_grasps_round_trip_with_and_without_poses():
 
 
 def test_grasps_round_trip_their_clearance_both_passed_and_failed():
-    grasps = gf.find_grasp(neighbour_scene(), camera=CAMERA, n_best=30) + gf.find_grasp(neighbour_scene(), n_best=30)
+    reported = gf.Config(require_clearance=False)  # the grasps that fail are kept and report it
+    grasps = gf.find_grasp(neighbour_scene(), camera=CAMERA, config=reported, n_best=30) + gf.find_grasp(
+        neighbour_scene(), config=reported, n_best=30
+    )
     passed = [g for g in grasps if g.clearance_passed]
     failed = [g for g in grasps if not g.clearance_passed]
     assert passed and failed and any(0.0 < g.closing_depth_m < 0.015 for g in failed)
