@@ -163,7 +163,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
     const Config& used = frame.config;
     find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
     workspace.gradient.reset(frame.depth);
-    workspace.objects.reset(frame.depth, rgb, used, frame.support);
+    workspace.objects.reset(frame.depth, rgb, used, frame.support, camera);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).
     SearchCounts* counts = explanation ? &explanation->search : nullptr;
     std::vector<Candidate> candidates =

@@ -12,34 +12,165 @@
 namespace graspfind {
 namespace {
 
-struct Sample {
-    double u, v, w;  // w = 1 / z
-    double z;        // 1 / w, kept: the inlier test reads it on every draw
-};
-
 // The plane through three samples, or none when they are collinear in (u, v).
-std::optional<Eigen::Vector3d> plane_through(const Sample& s0, const Sample& s1, const Sample& s2) {
+std::optional<Eigen::Vector3d> plane_through(const PlaneSample& s0, const PlaneSample& s1, const PlaneSample& s2) {
     Eigen::Matrix3d a;
     a << s0.u, s0.v, 1.0, s1.u, s1.v, 1.0, s2.u, s2.v, 1.0;
     if (std::abs(a.determinant()) < 1e-9) return std::nullopt;
     return Eigen::Vector3d(a.partialPivLu().solve(Eigen::Vector3d(s0.w, s1.w, s2.w)));
 }
 
-bool inlier(const Eigen::Vector3d& p, const Sample& s, double tolerance_m) {
+// Where sample s lies against plane p: on it (within tolerance_m of depth), behind it (farther),
+// or in front. Where the ray meets the plane behind the camera, everything is in front.
+enum class Side { on, behind, in_front };
+
+Side side_of(const Eigen::Vector3d& p, const PlaneSample& s, double tolerance_m) {
     const double w = p[0] * s.u + p[1] * s.v + p[2];
-    return w > 0.0 && std::abs(1.0 / w - s.z) <= tolerance_m;
+    if (!(w > 0.0)) return Side::in_front;
+    const double excess = s.z - 1.0 / w;
+    if (std::abs(excess) <= tolerance_m) return Side::on;
+    return excess > 0.0 ? Side::behind : Side::in_front;
 }
 
-//! The spacing of fit_support_plane's sample grid: about 1500 pixels over the image.
+// A plane's samples on it and behind it. The support rule: a plane may be the support when at
+// most half as many samples lie behind it as on it; of those, the one with most on it is.
+struct Tally {
+    long long on = 0, behind = 0;
+    bool may_support() const { return 2 * behind <= on; }
+};
+
+// The tally of plane p, counted until it can no longer be a support with more than `best_on`
+// samples on it (a count stopped early is never used: only such a plane is kept).
+Tally tally(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples, double tolerance_m, long long best_on) {
+    Tally t;
+    const auto n = static_cast<long long>(samples.size());
+    for (long long k = 0; k < n; ++k) {
+        const long long most_on = t.on + (n - k);
+        if (most_on <= best_on || 2 * t.behind > most_on) break;
+        const Side s = side_of(p, samples[static_cast<std::size_t>(k)], tolerance_m);
+        t.on += s == Side::on ? 1 : 0;
+        t.behind += s == Side::behind ? 1 : 0;
+    }
+    return t;
+}
+
+// Least squares on p's inliers (1/z = a u + b v + c), or p where they are too few.
+Eigen::Vector3d refitted(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples, long long inliers,
+                         double tolerance_m) {
+    if (inliers < 3) return p;
+    Eigen::MatrixX3d a(static_cast<Eigen::Index>(inliers), 3);
+    Eigen::VectorXd w(static_cast<Eigen::Index>(inliers));
+    Eigen::Index row = 0;
+    for (const PlaneSample& s : samples) {
+        if (row == a.rows() || side_of(p, s, tolerance_m) != Side::on) continue;
+        a.row(row) << s.u, s.v, 1.0;
+        w[row++] = s.w;
+    }
+    return a.topRows(row).colPivHouseholderQr().solve(w.head(row));
+}
+
+// The samples by grid cell, for drawing neighbours: -1 where a cell has none.
+struct SampleGrid {
+    int rows = 0, cols = 0;
+    std::vector<int> index;
+    std::vector<std::pair<int, int>> cell_of;  // each sample's (row, column) on the grid
+
+    SampleGrid(const std::vector<PlaneSample>& samples, int step) {
+        const auto cell = [&](double x) { return static_cast<int>(std::lround((x - step / 2) / step)); };
+        for (const PlaneSample& s : samples) {
+            cell_of.emplace_back(cell(s.v), cell(s.u));
+            rows = std::max(rows, cell_of.back().first + 1);
+            cols = std::max(cols, cell_of.back().second + 1);
+        }
+        index.assign(static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols), -1);
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+            index[static_cast<std::size_t>(cell_of[i].first * cols + cell_of[i].second)] = static_cast<int>(i);
+        }
+    }
+};
+
+// How far (in grid cells, each way) a local draw's second and third samples lie from its first:
+// a 7 x 7 window, about a tenth of a 640 x 480 image across.
+constexpr int kLocalDrawCells = 3;
+
+}  // namespace
+
+std::optional<Eigen::Vector3d> SupportPlane::normal(const Camera& camera) const {
+    const Eigen::Vector3d n(a * camera.fx, b * camera.fy, a * camera.cx + b * camera.cy + c);
+    if (!found || !(n.norm() > 0.0)) return std::nullopt;
+    return Eigen::Vector3d(n.normalized());
+}
+
 int support_grid_step(int rows, int cols) {
     return std::max(1, static_cast<int>(std::sqrt(static_cast<double>(rows) * cols / 1500.0)));
 }
 
-}  // namespace
+SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step, double tolerance_m) {
+    SupportPlane plane;
+    if (samples.size() < 3) return plane;
+
+    const SampleGrid grid(samples, step);
+    std::mt19937 rng(20261214u);    // fixed: the same frame always gives the same plane
+    std::mt19937 local(20261218u);  // the local draws' own stream: the global ones are as they were
+    const auto pick = [&] { return samples[rng() % samples.size()]; };
+    // A sample within kLocalDrawCells of sample `first` on the grid, other than it; `first` itself
+    // where the window shows no other after a few tries (the draw is then degenerate, skipped).
+    const auto near = [&](std::size_t first) {
+        const auto [r0, c0] = grid.cell_of[first];
+        constexpr int side = 2 * kLocalDrawCells + 1;
+        for (int attempt = 0; attempt < 8; ++attempt) {
+            const int r = r0 + static_cast<int>(local() % side) - kLocalDrawCells;
+            const int c = c0 + static_cast<int>(local() % side) - kLocalDrawCells;
+            if (r < 0 || c < 0 || r >= grid.rows || c >= grid.cols) continue;
+            const int i = grid.index[static_cast<std::size_t>(r * grid.cols + c)];
+            if (i >= 0 && static_cast<std::size_t>(i) != first) return samples[static_cast<std::size_t>(i)];
+        }
+        return samples[first];
+    };
+    const auto n = static_cast<long long>(samples.size());
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
+    Tally best_tally;
+    // Adaptive stopping (Fischler and Bolles): enough draws that, with the best inlier ratio w
+    // seen so far, an all-inlier draw has come up with probability 0.999: log(0.001) / log(1 - w^3).
+    int needed = 200;
+    for (int iteration = 0; iteration < needed; ++iteration) {
+        std::optional<Eigen::Vector3d> p;
+        if (iteration % 2 == 0) {
+            p = plane_through(pick(), pick(), pick());
+        } else {
+            const std::size_t first = local() % samples.size();
+            p = plane_through(samples[first], near(first), near(first));
+        }
+        if (!p) continue;
+        Tally t = tally(*p, samples, tolerance_m, best_tally.on);
+        if (t.on <= best_tally.on || !t.may_support()) continue;
+        // A better support: its least-squares refit on its own inliers, where that is better still.
+        const Eigen::Vector3d q = refitted(*p, samples, t.on, tolerance_m);
+        if (const Tally tq = tally(q, samples, tolerance_m, t.on); tq.on > t.on && tq.may_support()) {
+            p = q;
+            t = tq;
+        }
+        best = *p;
+        best_tally = t;
+        const double w = static_cast<double>(t.on) / static_cast<double>(n);
+        const double miss = 1.0 - w * w * w;
+        if (miss <= 0.0) break;
+        // Clamped before the cast: with a tiny inlier ratio the count overflows an int.
+        needed = static_cast<int>(std::clamp(std::ceil(std::log(0.001) / std::log(miss)), 10.0, 200.0));
+    }
+    if (best_tally.on < 3) return plane;
+
+    const Eigen::Vector3d refined = refitted(best, samples, best_tally.on, tolerance_m);
+    plane.a = refined[0];
+    plane.b = refined[1];
+    plane.c = refined[2];
+    plane.found = true;
+    return plane;
+}
 
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     const int step = support_grid_step(depth.rows, depth.cols);
-    std::vector<Sample> samples;
+    std::vector<PlaneSample> samples;
     for (int r = step / 2; r < depth.rows; r += step) {
         for (int c = step / 2; c < depth.cols; c += step) {
             const double z = depth.at(r, c);
@@ -49,51 +180,7 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
             }
         }
     }
-    SupportPlane plane;
-    if (samples.size() < 3) return plane;
-
-    std::mt19937 rng(20261214u);  // fixed: the same frame always gives the same plane
-    const auto pick = [&] { return samples[rng() % samples.size()]; };
-    Eigen::Vector3d best = Eigen::Vector3d::Zero();
-    std::size_t best_inliers = 0;
-    // Adaptive stopping (Fischler and Bolles): enough draws that, with the best inlier ratio w
-    // seen so far, an all-inlier draw has come up with probability 0.999: log(0.001) / log(1 - w^3).
-    int needed = 200;
-    for (int iteration = 0; iteration < needed; ++iteration) {
-        const auto p = plane_through(pick(), pick(), pick());
-        if (!p) continue;
-        // Counted until the rest could no longer beat the best: only a better count is kept.
-        std::size_t inliers = 0;
-        for (std::size_t k = 0; k < samples.size() && inliers + (samples.size() - k) > best_inliers; ++k) {
-            inliers += inlier(*p, samples[k], tolerance_m) ? 1 : 0;
-        }
-        if (inliers > best_inliers) {
-            best_inliers = inliers;
-            best = *p;
-            const double w = static_cast<double>(inliers) / static_cast<double>(samples.size());
-            const double miss = 1.0 - w * w * w;
-            if (miss <= 0.0) break;
-            // Clamped before the cast: with a tiny inlier ratio the count overflows an int.
-            needed = static_cast<int>(std::clamp(std::ceil(std::log(0.001) / std::log(miss)), 10.0, 200.0));
-        }
-    }
-    if (best_inliers < std::max<std::size_t>(3, samples.size() / 4)) return plane;
-
-    // Least squares on the inliers of the best hypothesis.
-    Eigen::MatrixX3d a(static_cast<Eigen::Index>(best_inliers), 3);
-    Eigen::VectorXd w(static_cast<Eigen::Index>(best_inliers));
-    Eigen::Index row = 0;
-    for (const Sample& s : samples) {
-        if (!inlier(best, s, tolerance_m)) continue;
-        a.row(row) << s.u, s.v, 1.0;
-        w[row++] = s.w;
-    }
-    const Eigen::Vector3d refined = a.topRows(row).colPivHouseholderQr().solve(w.head(row));
-    plane.a = refined[0];
-    plane.b = refined[1];
-    plane.c = refined[2];
-    plane.found = true;
-    return plane;
+    return fit_support_plane(samples, step, tolerance_m);
 }
 
 }  // namespace graspfind

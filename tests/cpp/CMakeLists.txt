@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(graspfind_tests
   test_gradient.cpp
   test_objects.cpp
+  test_support_plane.cpp
   test_search.cpp
   test_walk.cpp
   test_spatial_hash.cpp

@@ -77,12 +77,12 @@ def test_an_rgb_image_does_not_change_what_the_default_object_test_finds():
 
 
 # The target: a frame with a graspable object gets grasps, and their centres lie on it.
-# Measured today (README, "Real sensors"): all ten tabletop frames and the first ARC bin get
-# grasps, all on their objects (the bin's walls are fixtures, larger than max_object_size_m). The
-# second bin view and the suction bin get none: their floors fit no plane (a sagging tote, a
-# heap), and without one the foreground test finds nothing. Strict: a fix makes these fail until
-# the marks come off.
-KNOWN_MISSES = {"arc-parallel-jaw/input-1", "arc-suction/test-image"}
+# Measured today (README, "The support rule"): all ten tabletop frames and both views of the first
+# ARC bin get grasps, all on their objects (the bin's walls are fixtures, larger than
+# max_object_size_m). The suction bin gets none: its floor, which its heap hides but for a tenth,
+# is now its support, but the heap's objects touch each other and the walls, and stand in front of
+# the floor as one region, a fixture. Strict: a fix makes it fail until the mark comes off.
+KNOWN_MISSES = {"arc-suction/test-image"}
 
 
 @pytest.mark.parametrize(

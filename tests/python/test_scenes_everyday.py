@@ -128,9 +128,10 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
 
 
 # The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
-# the bin, whose walls, floor and objects form one region larger than max_object_size_m (a
-# fixture, so no grasp), and from a camera 35 degrees off vertical the mugs, duck and teddy.
-MISSES = {"qhigh": {"bin"}, "fixed35": {"mugs_toys", "bin"}}
+# from a camera 35 degrees off vertical the mugs, duck and teddy, and the bin (split by its floor
+# into walls and objects, as at qhigh, but some seeds' only grasps come from objects that touch a
+# wall and so stay part of it, or lie across a box's side).
+MISSES = {"qhigh": set(), "fixed35": {"mugs_toys", "bin"}}
 
 
 @pytest.mark.parametrize(

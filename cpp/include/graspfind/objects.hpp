@@ -75,12 +75,25 @@ private:
 // first question about a pixel of an object floods the object (its component), so a frame costs the area of the objects
 // its candidates touch, not the image's. The state plane stays allocated across frames of one size; a new frame clears
 // only the pixels the last one touched.
+//
+// A container (split_container): with a camera and the foreground test, a region larger than
+// max_object_size_m across (in 3-D) that holds its own support is split by it. Objects in a bin
+// rest on its floor, not on the table: the bin, its walls and its objects form one region in
+// front of the table. Its support (fit_support_plane's rule on the region's grid samples) is taken
+// as its floor when it lies parallel to the frame's support (within max_surface_slope) and the
+// region encloses it: at most half of the region's border with the outside (valid pixels off
+// the mask) is floor. A slab's top, or a sagging floor that bulges in front of the plane fitted to
+// it, runs out to that border; a bin's floor ends at its walls. The floor's pixels are then off
+// the objects, and what stands in front of it splits into pieces: those on the region's border
+// are the container's walls and rims (fixture() is true), the others its objects.
 class ObjectRegions {
 public:
     //! A new frame. The images, config and plane must outlive the questions (see ObjectMask).
-    void reset(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support);
-    // The region at pixel (r, c): 0 off the objects (outside the mask, or in a component smaller
-    // than min_object_area_px); else the region's number, 1, 2, ... in the order first asked about.
+    void reset(const DepthView& depth, const RgbView& rgb, const Config& config, const SupportPlane& support,
+               const std::optional<Camera>& camera = std::nullopt);
+    // The region at pixel (r, c): 0 off the objects (outside the mask, in a component smaller
+    // than min_object_area_px, or on a container's floor); else the region's number, 1, 2, ...
+    // in the order first asked about.
     int at(int r, int c);
     //! The first pixel of a region in raster order, r * cols + c: its place in a whole-image labelling's scan.
     int first_pixel(int region) const { return regions_[static_cast<std::size_t>(region)].first_pixel; }
@@ -89,24 +102,40 @@ public:
         const Region& g = regions_[static_cast<std::size_t>(region)];
         return std::hypot(g.last_row - g.first_row + 1, g.last_col - g.first_col + 1);
     }
+    //! Whether a region is a container's wall or rim (split_container): a fixture, whatever its size.
+    bool fixture(int region) const { return regions_[static_cast<std::size_t>(region)].fixture; }
 
 private:
-    void flood(int r, int c, int region);
-    int grow_run(int y, int x, int region);
-
     struct Region {
         int area = 0;
         int first_pixel = 0;
         int first_row = 0, last_row = 0, first_col = 0, last_col = 0;  // its bounding box
+        std::size_t runs_begin = 0, runs_end = 0;                      // its runs in runs_
+        bool fixture = false;
     };
+
+    void flood(int r, int c, int region);
+    int grow_run(int y, int x, int region);
+    void split_container(int region);
+    std::optional<SupportPlane> container_floor(const Region& g);
+    bool touches_outside(int r, int c) const;
+    void flood_piece(int start, int region);
+    template <class PixelFn>
+    void for_each_pixel(const Region& g, PixelFn&& fn) const;
+
     std::optional<ObjectMask> mask_;
     std::optional<ColorTest> color_;  // kept across frames while the config asks for the same test
     int min_area_ = 0;
-    cv::Mat1i state_;              // 0 not yet asked, -1 off the mask, else the region
-    std::vector<int> off_mask_;    // pixels whose state is -1, and
-    std::vector<int> runs_;        // the regions' runs (first, last pixel): what reset clears
-    std::vector<int> stack_;       // the flood's runs to look beside: (row, first column, last column)
-    std::vector<Region> regions_;  // index 0 unused
+    DepthView depth_;
+    const Config* config_ = nullptr;
+    std::optional<Camera> camera_;
+    std::optional<Eigen::Vector3d> support_normal_;  // the frame's support, in the camera frame
+    cv::Mat1i state_;                   // 0 not yet asked, -1 off the mask, else the region (see split_container)
+    std::vector<int> off_mask_;         // pixels whose state is -1, and
+    std::vector<int> runs_;             // the regions' runs (first, last pixel): what reset clears
+    std::vector<int> stack_;            // the flood's runs to look beside: (row, first column, last column)
+    std::vector<Region> regions_;       // index 0 unused
+    std::vector<PlaneSample> samples_;  // a region's grid samples, for its floor
 };
 
 //! The object test, checked: color needs an RGB image (std::invalid_argument naming rgb).

@@ -1,0 +1,206 @@
+// The support rule (fit_support_plane) and containers split by their own floor (ObjectRegions),
+// on depth built here: a table with boxes, a bin on a table, a bin's floor hidden by its objects.
+#include "graspfind/objects.hpp"
+#include "graspfind/pipeline.hpp"
+#include "graspfind/support_plane.hpp"
+
+#include "scenes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <vector>
+
+using namespace graspfind;
+using graspfind::test::Box;
+using graspfind::test::Scene;
+
+namespace {
+
+// A depth image from a function of the pixel (u, v): metres, seen straight down.
+struct Frame {
+    int rows = 0, cols = 0;
+    std::vector<float> depth;
+    Frame(int r, int c, const std::function<double(int, int)>& z) : rows(r), cols(c) {
+        for (int v = 0; v < rows; ++v)
+            for (int u = 0; u < cols; ++u) depth.push_back(static_cast<float>(z(u, v)));
+    }
+    DepthView view() const { return view_of(depth, rows, cols); }
+};
+
+bool inside(int u, int v, int u0, int v0, int u1, int v1) {
+    return u >= u0 && u < u1 && v >= v0 && v < v1;
+}
+
+constexpr double kTableM = 0.6;
+
+// A bin on the table at 0.6 m, seen from above with fx = 500 (1.2 mm a pixel): its floor 2 cm
+// above the table (4 fit tolerances: see the README on a floor only 2 above), walls 9 cm high and 8 px thick around an
+// inside of 300 x 200 px (36 x 24 cm, 0.45 m across with the walls: a fixture), and three 40 px boxes, 4 cm high, on
+// its floor, clear of the walls and of each other.
+struct BinOnTable {
+    static constexpr double kFloorM = 0.02;
+    static constexpr int kU0 = 30, kV0 = 30, kInnerU = 300, kInnerV = 200, kWallPx = 8;
+    std::vector<Box> boxes{Box{100, 90, 40, 40}, Box{220, 110, 40, 40}, Box{170, 190, 40, 40}};
+    Frame frame{280, 380, [this](int u, int v) { return depth(u, v); }};
+
+    double depth(int u, int v) const {
+        const int ui = u - kU0 - kWallPx, vi = v - kV0 - kWallPx;
+        if (!inside(u, v, kU0, kV0, kU0 + kInnerU + 2 * kWallPx, kV0 + kInnerV + 2 * kWallPx)) return kTableM;
+        if (!inside(ui, vi, 0, 0, kInnerU, kInnerV)) return kTableM - 0.09;  // the rims
+        for (const Box& b : boxes)
+            if (Scene::inside(b, u, v)) return kTableM - kFloorM - b.height_m;
+        return kTableM - kFloorM;
+    }
+    bool on_wall(int u, int v) const { return depth(u, v) < kTableM - 0.085; }
+    Camera camera() const { return Camera{500.0, 500.0, (frame.cols - 1) / 2.0, (frame.rows - 1) / 2.0}; }
+};
+
+int box_at(const std::vector<Box>& boxes, double u, double v) {
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+        if (Scene::inside(boxes[i], u, v)) return static_cast<int>(i);
+    return -1;
+}
+
+// Asks `objects` about every pixel (as a whole-image labelling would) and returns the labels.
+std::vector<int> labels(ObjectRegions& objects, int rows, int cols) {
+    std::vector<int> out;
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) out.push_back(objects.at(r, c));
+    return out;
+}
+
+}  // namespace
+
+TEST(FitSupportPlane, FindsTheTableExactlyUnderBoxes) {
+    // A tilted table: 1/z affine in the pixel, as any plane is under a pinhole camera.
+    const auto table = [](int u, int v) { return 1.0 / (1.0 / kTableM + 2e-4 * u - 1e-4 * v); };
+    const Box a{40, 40, 30, 30}, b{110, 70, 30, 30, 0.5};
+    const Frame frame(120, 160, [&](int u, int v) {
+        return Scene::inside(a, u, v) || Scene::inside(b, u, v) ? table(u, v) - 0.05 : table(u, v);
+    });
+    const SupportPlane plane = fit_support_plane(frame.view(), 0.005);
+    ASSERT_TRUE(plane.found);
+    for (const auto& [u, v] : {std::pair{5, 5}, std::pair{150, 110}, std::pair{40, 40}})
+        EXPECT_NEAR(plane.depth_at(u, v), table(u, v), 1e-6);
+}
+
+// A bin's floor that its objects hide: in a grid of 40 px cells, one in five shows the floor and
+// the others hold a box of one of three heights. The floor has a fifth of the samples, short of
+// the quarter of all that a support once had to hold, and each height's tops have more; but each
+// has the floor behind it (and the taller, the lower tops too).
+TEST(FitSupportPlane, TakesABinsFloorThatItsObjectsMostlyHide) {
+    const auto floor_cell = [](int i, int j) { return (i + 2 * j) % 5 == 0; };
+    const auto z = [&](int u, int v) {
+        const int i = u / 40, j = v / 40;
+        return floor_cell(i, j) ? 0.7 : 0.7 - 0.03 * (1 + (i * 7 + j * 3) % 3);
+    };
+    const Frame frame(240, 400, z);
+    int floor = 0;
+    for (const float d : frame.depth) floor += d == 0.7f ? 1 : 0;
+    ASSERT_LT(floor, static_cast<int>(frame.depth.size()) / 4);
+    const SupportPlane plane = fit_support_plane(frame.view(), 0.005);
+    ASSERT_TRUE(plane.found);
+    for (const auto& [u, v] : {std::pair{10, 10}, std::pair{390, 230}, std::pair{200, 5}})
+        EXPECT_NEAR(plane.depth_at(u, v), 0.7, 1e-6);
+}
+
+// A plateau (a large box's top) holds more samples than the table beside it, but the table lies
+// behind it: the plateau is not the support, the table is.
+TEST(FitSupportPlane, RejectsAPlaneWithMoreThanHalfAsMuchBehindItAsOnIt) {
+    const Frame frame(200, 300, [](int u, int) { return u < 170 ? 0.55 : 0.6; });
+    const SupportPlane plane = fit_support_plane(frame.view(), 0.005);
+    ASSERT_TRUE(plane.found);
+    EXPECT_NEAR(plane.depth_at(250, 100), 0.6, 1e-6);
+}
+
+TEST(FitSupportPlane, FindsNoneInFewerThanThreeSamples) {
+    EXPECT_FALSE(fit_support_plane(std::vector<PlaneSample>{{1, 1, 2, 0.5}, {5, 1, 2, 0.5}}, 4, 0.005).found);
+}
+
+// The bin, its walls and its boxes stand in front of the table as one region larger than an object.
+// Split by its floor, the boxes are objects and the walls fixtures.
+TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
+    const BinOnTable bin;
+    const DepthView depth = bin.frame.view();
+    const Config config;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    EXPECT_NEAR(table.depth_at(5, 5), kTableM, 1e-6);
+    ObjectRegions objects;
+    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    const std::vector<int> l = labels(objects, bin.frame.rows, bin.frame.cols);
+    std::vector<int> box_region(bin.boxes.size(), 0);
+    for (int v = 0; v < bin.frame.rows; ++v) {
+        for (int u = 0; u < bin.frame.cols; ++u) {
+            const int region = l[static_cast<std::size_t>(v * bin.frame.cols + u)];
+            const int box = box_at(bin.boxes, u, v);
+            if (box >= 0) {
+                ASSERT_GT(region, 0) << u << ", " << v;
+                EXPECT_FALSE(objects.fixture(region));
+                if (box_region[static_cast<std::size_t>(box)] == 0) box_region[static_cast<std::size_t>(box)] = region;
+                EXPECT_EQ(region, box_region[static_cast<std::size_t>(box)]);
+            } else if (bin.on_wall(u, v)) {
+                ASSERT_GT(region, 0);
+                EXPECT_TRUE(objects.fixture(region)) << u << ", " << v;
+            } else {
+                EXPECT_EQ(region, 0) << u << ", " << v;  // the table and the bin's floor
+            }
+        }
+    }
+    EXPECT_NE(box_region[0], box_region[1]);
+    EXPECT_NE(box_region[1], box_region[2]);
+}
+
+TEST(FindGrasp, GraspsEveryBoxInABinAndNoWall) {
+    const BinOnTable bin;
+    Workspace workspace;
+    Explanation why;
+    const auto grasps = find_grasp(bin.frame.view(), RgbView{}, bin.camera(), Config{}, 12, workspace, &why);
+    std::vector<int> per_box(bin.boxes.size(), 0);
+    for (const Grasp& g : grasps) {
+        const int box = box_at(bin.boxes, g.center.x(), g.center.y());
+        ASSERT_GE(box, 0) << "a grasp off the boxes at " << g.center.transpose();
+        ++per_box[static_cast<std::size_t>(box)];
+    }
+    for (const int n : per_box) EXPECT_GT(n, 0);
+    EXPECT_GT(why.search.fixture, 0);  // the walls: graspable across, but fixtures
+}
+
+// A slab larger than an object, with a box on it: its top is parallel to the table and holds the
+// box, but runs out to the region's border (a slab, or a sagging floor bulging in front of its
+// plane, not a container). It is not split: the slab and the box stay one fixture.
+TEST(ObjectRegions, DoNotSplitARegionWhoseFloorRunsToItsBorder) {
+    const Box box{190, 140, 40, 40};
+    const Frame frame(280, 380, [&](int u, int v) {
+        if (!inside(u, v, 30, 30, 350, 250)) return kTableM;
+        return Scene::inside(box, u, v) ? kTableM - 0.07 : kTableM - 0.03;
+    });
+    const Config config;
+    const SupportPlane table = fit_support_plane(frame.view(), config.foreground_min_height_m / 2.0);
+    ObjectRegions objects;
+    objects.reset(frame.view(), RgbView{}, config, table, Camera{500.0, 500.0, 189.5, 139.5});
+    const int slab = objects.at(40, 40);
+    ASSERT_GT(slab, 0);
+    EXPECT_EQ(objects.at(140, 190), slab);
+    EXPECT_FALSE(objects.fixture(slab));  // a fixture by its size alone, as the search judges it
+}
+
+// On a table the container rule changes nothing: the regions with a camera (which the rule needs)
+// are the regions without one. A wall 0.42 m long is large enough for the rule to look at: its top
+// is parallel to the table but runs out to its border, so it is no container.
+TEST(ObjectRegions, OnATableAreTheSameWithAndWithoutTheContainerRule) {
+    Scene s;
+    s.rows = 240;
+    s.cols = 420;
+    s.boxes = {Box{210, 20, 380, 12}, Box{60, 100, 40, 40}, Box{200, 120, 50, 30, 0.3},
+               Box{150, 190, 36, 36, 0.0, 0.08}};
+    s.render();
+    const Config config;
+    const SupportPlane table = fit_support_plane(s.depth_view(), config.foreground_min_height_m / 2.0);
+    ObjectRegions with_camera, without;
+    with_camera.reset(s.depth_view(), RgbView{}, config, table, test::camera_for(s));
+    without.reset(s.depth_view(), RgbView{}, config, table);
+    EXPECT_EQ(labels(with_camera, s.rows, s.cols), labels(without, s.rows, s.cols));
+    EXPECT_FALSE(with_camera.fixture(with_camera.at(20, 210)));
+}
