@@ -238,10 +238,14 @@ void ObjectRegions::split_container(int region) {
 }
 
 // An 8-connected piece of a container in front of its floor (its marks kInFront*), from pixel
-// `start`; a piece with a pixel on the container's border is a fixture. Its pixels lie in the
-// container's runs, which reset clears.
+// `start`; a piece with a pixel on the container's border is a fixture. A piece does not grow
+// across a depth edge (neighbours more than twice edge_threshold apart, a step whose central
+// difference alone passes it): seen from the side, an object stands in front of the far wall,
+// beside it in the image but not touching it. Its pixels lie in the container's runs, which reset
+// clears.
 void ObjectRegions::flood_piece(int start, int region) {
     const int rows = state_.rows, cols = state_.cols;
+    const double max_step_m = 2.0 * config_->edge_threshold;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
     Region& out = regions_[static_cast<std::size_t>(region)];
     out.first_pixel = start;
@@ -267,7 +271,10 @@ void ObjectRegions::flood_piece(int start, int region) {
         for (int ny = std::max(0, y - 1); ny <= std::min(rows - 1, y + 1); ++ny) {
             for (int nx = std::max(0, x - 1); nx <= std::min(cols - 1, x + 1); ++nx) {
                 const int s = state[ny * cols + nx];
-                if (s == kInFrontOnBorder || s == kInFrontInside) take(ny * cols + nx);
+                if ((s == kInFrontOnBorder || s == kInFrontInside) &&
+                    std::abs(depth_.at(ny, nx) - depth_.at(y, x)) <= max_step_m) {
+                    take(ny * cols + nx);
+                }
             }
         }
     }

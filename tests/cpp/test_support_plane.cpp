@@ -167,6 +167,26 @@ TEST(FindGrasp, GraspsEveryBoxInABinAndNoWall) {
     EXPECT_GT(why.search.fixture, 0);  // the walls: graspable across, but fixtures
 }
 
+// Seen from the side, an object stands in front of the far wall: beside it in the image, with a
+// step in depth between them. Here a box 2 cm high lies against a wall 9 cm high: its top is 5 cm
+// below the rim, more than a depth edge, so it is a piece of its own, an object, and the wall is not.
+TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
+    BinOnTable bin;
+    const int wall_inner_u = BinOnTable::kU0 + BinOnTable::kWallPx;
+    bin.boxes.push_back(Box{wall_inner_u + 20.0, 200, 40, 40, 0.0, 0.02});
+    bin.frame = Frame(bin.frame.rows, bin.frame.cols, [&](int u, int v) { return bin.depth(u, v); });
+    const Config config;
+    const SupportPlane table = fit_support_plane(bin.frame.view(), config.foreground_min_height_m / 2.0);
+    ObjectRegions objects;
+    objects.reset(bin.frame.view(), RgbView{}, config, table, bin.camera());
+    const int box = objects.at(200, wall_inner_u + 20), wall = objects.at(200, wall_inner_u - 2);
+    ASSERT_GT(box, 0);
+    ASSERT_GT(wall, 0);
+    EXPECT_NE(box, wall);
+    EXPECT_FALSE(objects.fixture(box));
+    EXPECT_TRUE(objects.fixture(wall));
+}
+
 // A slab larger than an object, with a box on it: its top is parallel to the table and holds the
 // box, but runs out to the region's border (a slab, or a sagging floor bulging in front of its
 // plane, not a container). It is not split: the slab and the box stay one fixture.
