@@ -54,19 +54,44 @@ Tally tally(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples, d
     return t;
 }
 
-// Least squares on p's inliers (1/z = a u + b v + c), or p where they are too few.
+// The rows of the least-squares problem on p's inliers: 1/z = a u + b v + c.
+template <class RowFn>
+void for_each_inlier(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples, double tolerance_m,
+                     RowFn&& fn) {
+    for (const PlaneSample& s : samples) {
+        if (side_of(p, s, tolerance_m) == Side::on) fn(s);
+    }
+}
+
+// Least squares on p's inliers by QR (the result's plane), or p where they are too few.
 Eigen::Vector3d refitted(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples, long long inliers,
                          double tolerance_m) {
     if (inliers < 3) return p;
     Eigen::MatrixX3d a(static_cast<Eigen::Index>(inliers), 3);
     Eigen::VectorXd w(static_cast<Eigen::Index>(inliers));
     Eigen::Index row = 0;
-    for (const PlaneSample& s : samples) {
-        if (row == a.rows() || side_of(p, s, tolerance_m) != Side::on) continue;
+    for_each_inlier(p, samples, tolerance_m, [&](const PlaneSample& s) {
+        if (row == a.rows()) return;
         a.row(row) << s.u, s.v, 1.0;
         w[row++] = s.w;
-    }
+    });
     return a.topRows(row).colPivHouseholderQr().solve(w.head(row));
+}
+
+// The same by the normal equations, a 3 x 3 solve: what a draw's refit needs (LO-RANSAC), ten
+// times cheaper, and close enough to find the inliers again.
+Eigen::Vector3d refitted_quickly(const Eigen::Vector3d& p, const std::vector<PlaneSample>& samples,
+                                 double tolerance_m) {
+    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d atw = Eigen::Vector3d::Zero();
+    for_each_inlier(p, samples, tolerance_m, [&](const PlaneSample& s) {
+        const Eigen::Vector3d x(s.u, s.v, 1.0);
+        ata.noalias() += x * x.transpose();
+        atw += x * s.w;
+    });
+    const Eigen::LDLT<Eigen::Matrix3d> solve(ata);
+    if (solve.info() != Eigen::Success || !(std::abs(ata.determinant()) > 0.0)) return p;
+    return solve.solve(atw);
 }
 
 // The samples by grid cell, for drawing neighbours: -1 where a cell has none.
@@ -76,7 +101,9 @@ struct SampleGrid {
     std::vector<std::pair<int, int>> cell_of;  // each sample's (row, column) on the grid
 
     SampleGrid(const std::vector<PlaneSample>& samples, int step) {
-        const auto cell = [&](double x) { return static_cast<int>(std::lround((x - step / 2) / step)); };
+        // Samples lie on integral pixels step / 2 + i step: the cell is exact in integers.
+        const auto cell = [&](double x) { return (static_cast<int>(x) - step / 2) / step; };
+        cell_of.reserve(samples.size());
         for (const PlaneSample& s : samples) {
             cell_of.emplace_back(cell(s.v), cell(s.u));
             rows = std::max(rows, cell_of.back().first + 1);
@@ -145,7 +172,7 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
         Tally t = tally(*p, samples, tolerance_m, best_tally.on);
         if (t.on <= best_tally.on || !t.may_support()) continue;
         // A better support: its least-squares refit on its own inliers, where that is better still.
-        const Eigen::Vector3d q = refitted(*p, samples, t.on, tolerance_m);
+        const Eigen::Vector3d q = refitted_quickly(*p, samples, tolerance_m);
         if (const Tally tq = tally(q, samples, tolerance_m, t.on); tq.on > t.on && tq.may_support()) {
             p = q;
             t = tq;
@@ -171,6 +198,7 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
     const int step = support_grid_step(depth.rows, depth.cols);
     std::vector<PlaneSample> samples;
+    samples.reserve(static_cast<std::size_t>((depth.rows / step + 1) * (depth.cols / step + 1)));
     for (int r = step / 2; r < depth.rows; r += step) {
         for (int c = step / 2; c < depth.cols; c += step) {
             const double z = depth.at(r, c);
