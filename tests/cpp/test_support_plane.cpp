@@ -127,8 +127,9 @@ TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
     const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
     ASSERT_TRUE(table.found);
     EXPECT_NEAR(table.depth_at(5, 5), kTableM, 1e-6);
+    const RgbView no_rgb;  // the regions keep references to the views: they must outlive the questions
     ObjectRegions objects;
-    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    objects.reset(depth, no_rgb, config, table, bin.camera());
     const std::vector<int> l = labels(objects, bin.frame.rows, bin.frame.cols);
     std::vector<int> box_region(bin.boxes.size(), 0);
     for (int v = 0; v < bin.frame.rows; ++v) {
@@ -176,9 +177,11 @@ TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
     bin.boxes.push_back(Box{wall_inner_u + 20.0, 200, 40, 40, 0.0, 0.02});
     bin.frame = Frame(bin.frame.rows, bin.frame.cols, [&](int u, int v) { return bin.depth(u, v); });
     const Config config;
-    const SupportPlane table = fit_support_plane(bin.frame.view(), config.foreground_min_height_m / 2.0);
+    const DepthView depth = bin.frame.view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
     ObjectRegions objects;
-    objects.reset(bin.frame.view(), RgbView{}, config, table, bin.camera());
+    objects.reset(depth, no_rgb, config, table, bin.camera());
     const int box = objects.at(200, wall_inner_u + 20), wall = objects.at(200, wall_inner_u - 2);
     ASSERT_GT(box, 0);
     ASSERT_GT(wall, 0);
@@ -197,9 +200,11 @@ TEST(ObjectRegions, DoNotSplitARegionWhoseFloorRunsToItsBorder) {
         return Scene::inside(box, u, v) ? kTableM - 0.07 : kTableM - 0.03;
     });
     const Config config;
-    const SupportPlane table = fit_support_plane(frame.view(), config.foreground_min_height_m / 2.0);
+    const DepthView depth = frame.view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
     ObjectRegions objects;
-    objects.reset(frame.view(), RgbView{}, config, table, Camera{500.0, 500.0, 189.5, 139.5});
+    objects.reset(depth, no_rgb, config, table, Camera{500.0, 500.0, 189.5, 139.5});
     const int slab = objects.at(40, 40);
     ASSERT_GT(slab, 0);
     EXPECT_EQ(objects.at(140, 190), slab);
@@ -217,10 +222,12 @@ TEST(ObjectRegions, OnATableAreTheSameWithAndWithoutTheContainerRule) {
                Box{150, 190, 36, 36, 0.0, 0.08}};
     s.render();
     const Config config;
-    const SupportPlane table = fit_support_plane(s.depth_view(), config.foreground_min_height_m / 2.0);
+    const DepthView depth = s.depth_view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
     ObjectRegions with_camera, without;
-    with_camera.reset(s.depth_view(), RgbView{}, config, table, test::camera_for(s));
-    without.reset(s.depth_view(), RgbView{}, config, table);
+    with_camera.reset(depth, no_rgb, config, table, test::camera_for(s));
+    without.reset(depth, no_rgb, config, table);
     EXPECT_EQ(labels(with_camera, s.rows, s.cols), labels(without, s.rows, s.cols));
     EXPECT_FALSE(with_camera.fixture(with_camera.at(20, 210)));
 }
