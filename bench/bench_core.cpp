@@ -279,7 +279,7 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     stage("find_edges", [&] { gf::find_edges(frame.depth, static_cast<float>(used.edge_threshold), edges); });
     stage("search_pairs", [&] {  // with the gradient tiles and object regions it reads, afresh as on every frame
         gradient.reset(frame.depth);
-        objects.reset(frame.depth, rgb, used, frame.support);
+        objects.reset(frame.depth, rgb, used, frame.support, camera);
         candidates = gf::search_pairs(frame.depth, edges, gradient, objects, camera, used, frame.support, nullptr,
                                       gf::blend_px_for(frame.noise));
     });

@@ -128,10 +128,11 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
 
 
 # The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
-# the bin, whose walls, floor and objects form one region larger than max_object_size_m (a
-# fixture, so no grasp). The mugs, duck and teddy seen 35 degrees off vertical get theirs since
-# the search grasps curved bodies across their contour (across_curved_body in search.cpp).
-MISSES = {"qhigh": {"bin"}, "fixed35": {"bin"}}
+# from a camera 35 degrees off vertical the bin (split by its floor into walls and objects, as at
+# qhigh, but some seeds' only grasps come from objects that touch a wall and so stay part of it,
+# or lie across a box's side). The mugs, duck and teddy seen 35 degrees off vertical get theirs
+# since the search grasps curved bodies across their contour (across_curved_body in search.cpp).
+MISSES = {"qhigh": set(), "fixed35": {"bin"}}
 
 
 @pytest.mark.parametrize(
