@@ -764,7 +764,7 @@ Config unusual_config() {
     c.finger_pad_width_px = 20.0;
     c.finger_thickness_px = 6.0;
     c.clearance_margin_px = 5.0;
-    c.require_clearance = false;  // the default is true
+    c.require_clearance = true;  // the default is false
     return c;
 }
 

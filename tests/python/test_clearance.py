@@ -20,12 +20,13 @@ def block_and_neighbour(gap_m, fx=500.0, table_m=0.6):
 def test_config_describes_the_gripper_in_metres():
     c = gf.Config()
     assert (c.max_opening_m, c.finger_pad_width_m, c.finger_thickness_m) == (0.10, 0.02, 0.012)
-    # Candidates whose fingers do not fit are dropped by default (README: on and off, measured on the everyday scenes).
-    assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, True)
+    # Reported on every grasp, dropping is asked for (README: on and off, measured on the everyday
+    # scenes and the real frames).
+    assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, False)
     assert c.min_closing_depth_m == 0.005
-    c.require_clearance = False
+    c.require_clearance = True
     back = gf.Config.from_json(c.to_json())
-    assert back.finger_depth_m == c.finger_depth_m and not back.require_clearance
+    assert back.finger_depth_m == c.finger_depth_m and back.require_clearance
 
 
 @pytest.mark.parametrize(

@@ -27,7 +27,7 @@
 // finger_depth_m), against the same min_closing_depth_m.
 //
 // The test reads O(finger footprint in pixels) depths a candidate, and builds its grasp frame:
-// the costliest step a candidate takes. With Config::require_clearance (on by default, README)
+// the costliest step a candidate takes. With Config::require_clearance (off by default, README)
 // find_grasp runs it on every candidate before scoring and drops those that fail, so they neither
 // become grasps nor lend their support to the similar grasps beside them (a grasp whose
 // neighbours collide is one a small error breaks). Without it, only the grasps it returns are

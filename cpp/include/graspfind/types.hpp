@@ -152,7 +152,7 @@ struct Config {
     double finger_pad_width_px = 14.0;  //!< without a camera (0.02 m at the report's qhigh scale)
     double finger_thickness_px = 8.0;   //!< without a camera
     double clearance_margin_px = 4.0;   //!< without a camera
-    bool require_clearance = true;      //!< drop candidates whose fingers do not fit, before scoring (README)
+    bool require_clearance = false;     //!< drop candidates whose fingers do not fit, before scoring (README)
 };
 void validate(const Config& config);  // throws std::invalid_argument naming the field
 
