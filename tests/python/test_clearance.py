@@ -106,5 +106,6 @@ def test_fingers_stopped_by_a_low_neighbour_close_there_and_pass_when_deep_enoug
     )
     reported_across = [g for g in reported if abs(np.cos(g.angle)) < 0.1 and g.object_id == 1]
     assert reported_across and not any(g.clearance_passed for g in reported_across)
-    dropped = gf.find_grasp(depth, camera=camera, config=gf.Config(min_closing_depth_m=0.01), n_best=20)
+    required = gf.Config(min_closing_depth_m=0.01, require_clearance=True)
+    dropped = gf.find_grasp(depth, camera=camera, config=required, n_best=20)
     assert not any(abs(np.cos(g.angle)) < 0.1 and g.object_id == 1 for g in dropped)
