@@ -155,8 +155,8 @@ private:
     std::optional<Plane> surface_beside(const Contact& p1) const {
         if (!camera_) return std::nullopt;
         constexpr double kInsetPx = 4.0;
-        const int au = round_to_int(p1.c - p1.normal.u * kInsetPx);
-        const int av = round_to_int(p1.r - p1.normal.v * kInsetPx);
+        const int au = pixel_at(p1.c, -p1.normal.u * kInsetPx);
+        const int av = pixel_at(p1.r, -p1.normal.v * kInsetPx);
         const auto normal = surface_normal(depth_, *camera_, au, av);
         const auto point = point_at(depth_, *camera_, au, av);
         if (!normal || !point) return std::nullopt;
@@ -232,7 +232,7 @@ private:
         Contact start = p1;
         int steps = 0;
         for (int k = 1; k <= blend_px_; ++k) {
-            const int u = round_to_int(p1.c + su * k), v = round_to_int(p1.r + sv * k);
+            const int u = pixel_at(p1.c, su * k), v = pixel_at(p1.r, sv * k);
             if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) break;
             const double z = depth_.at(v, u);
             if (!valid_depth(z) || !(start.z - z > config_.flatness_tolerance_m)) break;
@@ -255,8 +255,8 @@ private:
         // look around (u, v) for it. At a crease (no step edge there) it is read one pixel
         // further, on the side face, from the planes' inverse-depth difference.
         const bool crease = creases && plane && !edge_within_one(v, u);
-        const int cu = round_to_int(c + w.su * (fell.k + 1));
-        const int cv = round_to_int(r + w.sv * (fell.k + 1));
+        const int cu = pixel_at(c, w.su * (fell.k + 1));
+        const int cv = pixel_at(r, w.sv * (fell.k + 1));
         if (crease && (cu < 1 || cv < 1 || cu + 1 >= cols_ || cv + 1 >= rows_)) return rejected(&SearchCounts::border);
         const auto n2 = crease ? normals_.crease_normal(plane->normal, plane->point, cv, cu)
                                : normals_.normal_at(v, u, -p1.normal.u, p1.normal.v);
@@ -369,7 +369,7 @@ private:
         bool past_crest = false;
         int last_u = w.c, last_v = w.r;
         for (int k = 1; k <= w.max_steps + 1; ++k) {
-            const int u = round_to_int(w.c + w.su * k), v = round_to_int(w.r + w.sv * k);
+            const int u = pixel_at(w.c, w.su * k), v = pixel_at(w.r, w.sv * k);
             if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return WalkEnd::border;
             const double z = depth_.at(v, u);
             if (!valid_depth(z)) return WalkEnd::hole;
@@ -400,9 +400,9 @@ private:
     // contour, where the surface is tangent to the ray; over a plane they keep its inclination.
     bool along_view_at_contour(const Eigen::Vector2d& at, const Eigen::Vector2d& inward, const Eigen::Vector3d& x,
                                const Eigen::Vector3d& other) const {
-        const Eigen::Vector2d in1 = at + inward, in2 = at + 2.0 * inward;
-        const auto y1 = point_at(depth_, *camera_, round_to_int(in1.x()), round_to_int(in1.y()));
-        const auto y2 = point_at(depth_, *camera_, round_to_int(in2.x()), round_to_int(in2.y()));
+        const int u = round_to_int(at.x()), v = round_to_int(at.y());  // a pixel's centre: whole already
+        const auto y1 = point_at(depth_, *camera_, pixel_at(u, inward.x()), pixel_at(v, inward.y()));
+        const auto y2 = point_at(depth_, *camera_, pixel_at(u, 2.0 * inward.x()), pixel_at(v, 2.0 * inward.y()));
         const Eigen::Vector3d closing = other - x;
         if (!y1 || !y2 || !(closing.norm() > 0.0)) return false;
         const auto inclination = [&](const Eigen::Vector3d& chord) {

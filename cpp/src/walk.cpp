@@ -45,8 +45,8 @@ template <typename DepthAt>
 WalkEnd walk_scalar(const Walk& w, int rows, int cols, bool all_inside, Fall& fell, const DepthAt& depth_at) {
     const bool along_u = std::abs(w.su) == 1.0;
     const int du = w.su > 0.0 ? 1 : -1, dv = w.sv > 0.0 ? 1 : -1;
-    const auto u_at = [&](int k) { return along_u ? w.c + du * k : round_to_int(w.c + w.su * k); };
-    const auto v_at = [&](int k) { return along_u ? round_to_int(w.r + w.sv * k) : w.r + dv * k; };
+    const auto u_at = [&](int k) { return along_u ? w.c + du * k : pixel_at(w.c, w.su * k); };
+    const auto v_at = [&](int k) { return along_u ? pixel_at(w.r, w.sv * k) : w.r + dv * k; };
     LineFit fit;
     fit.add(0.0, 1.0 / w.z1);
     for (int k = 1; k <= w.max_steps + 1; ++k) {
@@ -74,7 +74,7 @@ WalkEnd walk_scalar(const Walk& w, int rows, int cols, bool all_inside, Fall& fe
 WalkEnd walk_until_fall(const DepthView& depth, const Walk& walk, Fall& fell) {
     const int rows = depth.rows, cols = depth.cols;
     const auto inside = [&](int k) {
-        return interior(round_to_int(walk.c + walk.su * k), round_to_int(walk.r + walk.sv * k), rows, cols);
+        return interior(pixel_at(walk.c, walk.su * k), pixel_at(walk.r, walk.sv * k), rows, cols);
     };
     // Each coordinate moves one way as k grows (rounding keeps the order), so where the first and
     // the last step are clear of the border, every step between is.

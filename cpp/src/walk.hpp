@@ -20,6 +20,13 @@ inline int round_to_int(double x) {
     return i + static_cast<int>(fraction >= 0.5) - static_cast<int>(fraction <= -0.5);
 }
 
+// The pixel `offset` pixels from the pixel `origin` along one axis: the offset rounded, then added,
+// so that a mirrored frame's walk visits the mirrored pixels (round_to_int(origin + offset) sends a
+// half-pixel offset up on both sides of a mirror: +0.5 and -0.5 from the same column differ).
+inline int pixel_at(int origin, double offset) {
+    return origin + round_to_int(offset);
+}
+
 // A walk from the edge pixel (r, c) at depth z1. One of su, sv is exactly +-1 (a direction over
 // its larger magnitude): that axis moves one whole pixel a step, and step_px is the length of a
 // step in pixels. Steps run from 1 to max_steps + 1: the last only to see the surface end.

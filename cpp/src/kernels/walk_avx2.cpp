@@ -69,10 +69,10 @@ WalkEnd walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
         // No lane past the last step reads: those past it repeat it (the last step always ends the walk).
         const __m256d k_read = _mm256_min_pd(k, last_step);
         // The dominant axis (kAlongU: u) moves by exactly +-1 a step: a whole number, no rounding.
-        const __m256d u_at = _mm256_add_pd(c, _mm256_mul_pd(su, k_read));
-        const __m256d v_at = _mm256_add_pd(r, _mm256_mul_pd(sv, k_read));
-        const __m256d u = kAlongU ? u_at : round_to_int4(u_at);
-        const __m256d v = kAlongU ? round_to_int4(v_at) : v_at;
+        // walk.hpp's pixel_at: the offset rounded, then added to the start (a mirrored walk's pixels).
+        const __m256d u_off = _mm256_mul_pd(su, k_read), v_off = _mm256_mul_pd(sv, k_read);
+        const __m256d u = _mm256_add_pd(c, kAlongU ? u_off : round_to_int4(u_off));
+        const __m256d v = _mm256_add_pd(r, kAlongU ? round_to_int4(v_off) : v_off);
         // v row_floats + u in double is exact (under 2^31), and cheaper than an int multiply.
         const __m128i offset = _mm256_cvttpd_epi32(_mm256_add_pd(_mm256_mul_pd(v, row_floats), u));
         const __m256d z = _mm256_cvtps_pd(_mm_i32gather_ps(base, offset, 4));
@@ -119,8 +119,8 @@ WalkEnd walk_avx2(const DepthView& depth, const Walk& w, Fall& fell) {
         if (zs[lane] < ps[lane]) return WalkEnd::in_front;
         fell = {step, us[lane], vs[lane], w.c, w.r};
         if (step > 1) {
-            fell.last_u = lane > 0 ? us[lane - 1] : round_to_int1(w.c + w.su * (step - 1));
-            fell.last_v = lane > 0 ? vs[lane - 1] : round_to_int1(w.r + w.sv * (step - 1));
+            fell.last_u = lane > 0 ? us[lane - 1] : w.c + round_to_int1(w.su * (step - 1));
+            fell.last_v = lane > 0 ? vs[lane - 1] : w.r + round_to_int1(w.sv * (step - 1));
         }
         return WalkEnd::fell;
     }
