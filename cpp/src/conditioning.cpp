@@ -175,6 +175,7 @@ void fill_row_runs(HolePlanes& p) {
                                        run[c + 6] | run[c + 7]) == 0) {
                 c += 8;
             }
+            if (c == p.cols) break;  // the skip reached the row's end
             if (run[c] == 0) {
                 ++c;
                 continue;
