@@ -101,15 +101,10 @@ public:
             const auto i = static_cast<std::size_t>(edge);
             edge_bits_[i / 64] |= std::uint64_t{1} << (i % 64);
         }
-        // The supporting plane's normal in the camera frame: 1/z = a u + b v + c is the plane
-        // (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1.
-        if (camera && support.found) {
-            const Eigen::Vector3d n(support.a * camera->fx, support.b * camera->fy,
-                                    support.a * camera->cx + support.b * camera->cy + support.c);
-            if (n.norm() > 0.0) {
-                support_normal_ = n.normalized();
-                support_offset_ = 1.0 / n.norm();  // the plane: support_normal_ . X = support_offset_
-            }
+        // The supporting plane in the camera frame: support_normal_ . X = support_offset_.
+        if (const auto plane = camera ? support.in_camera(*camera) : std::nullopt) {
+            support_normal_ = plane->normal;
+            support_offset_ = plane->offset;
         }
     }
 

@@ -122,10 +122,15 @@ constexpr int kLocalDrawCells = 3;
 
 }  // namespace
 
-std::optional<Eigen::Vector3d> SupportPlane::normal(const Camera& camera) const {
+std::optional<SupportPlane::InCamera> SupportPlane::in_camera(const Camera& camera) const {
     const Eigen::Vector3d n(a * camera.fx, b * camera.fy, a * camera.cx + b * camera.cy + c);
     if (!found || !(n.norm() > 0.0)) return std::nullopt;
-    return Eigen::Vector3d(n.normalized());
+    return InCamera{n.normalized(), 1.0 / n.norm()};
+}
+
+std::optional<Eigen::Vector3d> SupportPlane::normal(const Camera& camera) const {
+    const auto plane = in_camera(camera);
+    return plane ? std::optional<Eigen::Vector3d>(plane->normal) : std::nullopt;
 }
 
 int support_grid_step(int rows, int cols) {

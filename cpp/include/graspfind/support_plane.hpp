@@ -20,8 +20,15 @@ struct SupportPlane {
         const double z_plane = depth_at(u, v);
         return z_plane <= 0.0 || z_plane - z >= min_height_m;
     }
-    //! Its unit normal in the camera frame, pointing away from the camera: 1/z = a u + b v + c is
-    //! the plane (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1. None where it is degenerate.
+    //! The plane in the camera frame, normal . X = offset with a unit normal pointing away from the
+    //! camera: 1/z = a u + b v + c is the plane (a fx) X + (b fy) Y + (a cx + b cy + c) Z = 1. None
+    //! where it is not found or degenerate.
+    struct InCamera {
+        Eigen::Vector3d normal;
+        double offset;
+    };
+    std::optional<InCamera> in_camera(const Camera& camera) const;
+    //! in_camera's normal.
     std::optional<Eigen::Vector3d> normal(const Camera& camera) const;
 };
 
