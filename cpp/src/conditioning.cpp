@@ -142,8 +142,7 @@ int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
         int* n = p.run.data() + p.index(r, 0);
         int row_holes = 0;
         // Without a branch on the reading (holes come at random), and in float where the rows are
-        // float arrays so that the compiler vectorises it: valid_depth's test, since no float lies
-        // between 1e30 and 1e30f.
+        // float arrays (has_reading) so that the compiler vectorises it.
         const auto mark = [&](int c, float z, int hole) {
             o[c] = hole ? 0.0f : z;
             n[c] = hole ? INT_MAX : 0;
@@ -151,7 +150,7 @@ int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
             column_has_hole[c] |= static_cast<unsigned char>(hole);
         };
         if (float_rows) {
-            for (int c = 0; c < p.cols; ++c) mark(c, row[c], 1 - ((row[c] > 0.0f) & (row[c] < 1e30f)));
+            for (int c = 0; c < p.cols; ++c) mark(c, row[c], 1 - has_reading(row[c]));
         } else {
             for (int c = 0; c < p.cols; ++c) {
                 const double z = depth.at(r, c);

@@ -76,10 +76,9 @@ bool all_valid(const DepthView& depth) {
         if (depth.type == DepthType::float32 && depth.rows_contiguous()) {
             // A whole row without a branch a pixel, so the compiler vectorises it: this scan is
             // the one pass a clean frame gets, and all_of's early exit cost a sixth of such a frame.
-            // In float the test is valid_depth's: no float lies between 1e30 and 1e30f.
             const float* row = depth.row<float>(r);
             int valid = 0;
-            for (int c = 0; c < depth.cols; ++c) valid += (row[c] > 0.0f) & (row[c] < 1e30f);
+            for (int c = 0; c < depth.cols; ++c) valid += has_reading(row[c]);
             if (valid != depth.cols) return false;
         } else {
             for (int c = 0; c < depth.cols; ++c) {

@@ -8,4 +8,10 @@ inline bool valid_depth(double z) {
     return z > 0.0 && z < 1e30;
 }
 
+//! valid_depth of a float reading as 0 or 1, without a branch, for whole-row loops the compiler
+//! vectorises. The same test: no float lies between 1e30 and 1e30f.
+inline int has_reading(float z) {
+    return static_cast<int>(z > 0.0f) & static_cast<int>(z < 1e30f);
+}
+
 }  // namespace graspfind
