@@ -605,6 +605,9 @@ TEST(ImageHeader, RefusesUnknownFormatsAndTruncatedHeaders) {
               dir.path("z.png") + ": malformed PNG header: declares 0 x 10 pixels");
     EXPECT_EQ(error("x.tiff", std::string("II*\0", 4) + raw(std::vector<std::uint32_t>{4096})),
               dir.path("x.tiff") + ": truncated TIFF (no image directory)");
+    // libtiff decodes the first of two widths; a header that read another would misguide the budget.
+    EXPECT_EQ(error("twice.tiff", tiff_declaring({{256, 8}, {257, 6}, {258, 32}, {256, 192}})),
+              dir.path("twice.tiff") + ": malformed TIFF image directory (tag 256 appears twice)");
     EXPECT_EQ(error("x.jpg", "\xFF\xD8\xFF\xE0\x00\x10JFIF"),
               dir.path("x.jpg") + ": truncated or malformed JPEG (no frame header)");
     EXPECT_EQ(error("x.exr", std::string("\x76\x2F\x31\x01\x02\0\0\0channels\0chlist\0", 24)),

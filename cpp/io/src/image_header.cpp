@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <vector>
 
 namespace graspfind {
 namespace {
@@ -105,9 +106,20 @@ ImageHeader tiff_header(const std::string& path, const std::string& head) {
     if (dir.size() < entries * static_cast<std::uint64_t>(entry_size)) fail(path, "truncated TIFF image directory");
 
     std::uint64_t width = 0, height = 0, bits = 1, samples = 1, tile_width = 0, tile_height = 0;
+    // A size tag given twice is ambiguous: libtiff keeps the first and this reader would keep the
+    // last, so the budget would guard a size other than the one decoded. Such a file is refused.
+    const auto sizes_tag = [](std::uint64_t tag) {
+        return tag == 256 || tag == 257 || tag == 258 || tag == 277 || tag == 322 || tag == 323;
+    };
+    std::vector<std::uint64_t> size_tags_seen;
     for (std::uint64_t e = 0; e < entries; ++e) {
         const std::size_t at = static_cast<std::size_t>(e) * static_cast<std::size_t>(entry_size);
         const std::uint64_t tag = num(dir, at, 2), type = num(dir, at + 2, 2);
+        if (sizes_tag(tag)) {
+            if (std::find(size_tags_seen.begin(), size_tags_seen.end(), tag) != size_tags_seen.end())
+                fail(path, "malformed TIFF image directory (tag " + std::to_string(tag) + " appears twice)");
+            size_tags_seen.push_back(tag);
+        }
         const int size = type == 3 ? 2 : type == 4 ? 4 : type == 16 ? 8 : 0;  // SHORT, LONG, LONG8
         if (size == 0 || size > value_size) continue;
         // The first value, inline (BitsPerSample with several samples may point elsewhere: read there).
