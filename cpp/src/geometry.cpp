@@ -2,11 +2,14 @@
 
 #include "graspfind/depth.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace graspfind {
 
@@ -25,6 +28,98 @@ std::optional<Eigen::Vector3d> surface_normal(const DepthView& depth, const Came
     const double length = n.norm();  // n / length is n.normalized(), to the bit, with one root
     if (!(length > 0.0)) return std::nullopt;
     return Eigen::Vector3d(n / length);
+}
+
+namespace {
+
+// The least-squares plane's unit normal through the points with keep set (their scatter's
+// smallest axis), or none when fewer than kMinPlanePoints are kept or the points lie on a line.
+constexpr int kMinPlanePoints = 12;
+
+double median(std::vector<double> values) {  // of a non-empty vector; the upper one of an even count
+    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    return *middle;
+}
+
+std::optional<Eigen::Vector3d> fitted_normal(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& keep,
+                                             Eigen::Vector3d& centroid) {
+    int n = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        if (keep[i]) sum += points[i], ++n;
+    }
+    if (n < kMinPlanePoints) return std::nullopt;
+    centroid = sum / n;
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        if (keep[i]) scatter += (points[i] - centroid) * (points[i] - centroid).transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
+    if (solver.info() != Eigen::Success) return std::nullopt;
+    const Eigen::Vector3d values = solver.eigenvalues();  // ascending
+    if (!(values(1) > 0.0)) return std::nullopt;          // collinear: no plane
+    return Eigen::Vector3d(solver.eigenvectors().col(0).normalized());
+}
+
+}  // namespace
+
+std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Camera& camera, const Eigen::Vector2d& p1,
+                                              const Eigen::Vector2d& p2) {
+    const Eigen::Vector2d along = p2 - p1;
+    const double length = along.norm();
+    if (!(length > 0.0)) return std::nullopt;
+    const Eigen::Vector2d unit = along / length, across(-unit.y(), unit.x());
+    // Clear of the contacts' own pixels (the edge, a flying pixel or a hole beside it), and a
+    // grid of at most 17 x 17 readings, which bounds the cost of a grasp's pose.
+    const double inset = std::max(2.0, 0.15 * length), span = length - 2.0 * inset;
+    if (!(span >= 2.0)) return std::nullopt;
+    const int steps = std::min(16, static_cast<int>(span));
+    std::vector<Eigen::Vector3d> points;
+    points.reserve(static_cast<std::size_t>((steps + 1) * (steps + 1)));
+    for (int i = 0; i <= steps; ++i) {
+        for (int j = 0; j <= steps; ++j) {
+            const Eigen::Vector2d pixel =
+                p1 + unit * (inset + span * i / steps) + across * (span * (j / static_cast<double>(steps) - 0.5));
+            if (const auto p = point_at(depth, camera, static_cast<int>(std::lround(pixel.x())),
+                                        static_cast<int>(std::lround(pixel.y())))) {
+                points.push_back(*p);
+            }
+        }
+    }
+    // The straddled surface, not what lies beyond it: readings within a slope of 1 in 2 (the
+    // steepest the search grasps, max_surface_slope) over the square's half diagonal of the middle
+    // line's median depth, plus 3 robust sigmas of that line's own spread (the noise).
+    std::vector<double> line;
+    for (int i = 0; i <= steps; ++i) {
+        const Eigen::Vector2d pixel = p1 + unit * (inset + span * i / steps);
+        if (const auto p = point_at(depth, camera, static_cast<int>(std::lround(pixel.x())),
+                                    static_cast<int>(std::lround(pixel.y())))) {
+            line.push_back(p->z());
+        }
+    }
+    if (line.size() < 3) return std::nullopt;
+    const double line_z = median(line);
+    for (double& z : line) z = std::abs(z - line_z);
+    const double gate = 0.5 * std::sqrt(0.5) * span * line_z / camera.fx + 3.0 * 1.4826 * median(line);
+    std::vector<char> keep(points.size(), 1);
+    for (std::size_t i = 0; i < points.size(); ++i) keep[i] = std::abs(points[i].z() - line_z) <= gate ? 1 : 0;
+    Eigen::Vector3d centroid;
+    auto normal = fitted_normal(points, keep, centroid);
+    // Trim what lies off the plane by more than 3 robust sigmas (1.4826 median absolute residuals):
+    // a neighbour, the table beside a narrow object, a flying pixel. A micrometre's floor keeps an
+    // exact plane's readings, whose residuals are rounding.
+    for (int pass = 0; pass < 2 && normal; ++pass) {
+        std::vector<double> residual, kept;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            residual.push_back(std::abs(normal->dot(points[i] - centroid)));
+            if (keep[i]) kept.push_back(residual.back());
+        }
+        const double limit = std::max(3.0 * 1.4826 * median(kept), 1e-6);
+        for (std::size_t i = 0; i < points.size(); ++i) keep[i] = keep[i] && residual[i] <= limit ? 1 : 0;
+        normal = fitted_normal(points, keep, centroid);
+    }
+    return normal;
 }
 
 std::optional<Eigen::Vector3d> ray_plane(const Camera& camera, const Eigen::Vector2d& pixel, const Eigen::Vector3d& n,

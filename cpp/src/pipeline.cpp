@@ -276,7 +276,11 @@ void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera) {
     const Eigen::Vector3d origin = (*p1 + *p2) / 2.0;
     const int u = static_cast<int>(std::lround(grasp.center.x())), v = static_cast<int>(std::lround(grasp.center.y()));
     Eigen::Vector3d approach = origin.normalized();  // the viewing ray, if no normal
-    if (const auto n = surface_normal(depth, camera, u, v)) {
+    // The surface the gripper straddles, fitted between the contacts; the normal at the centre
+    // where too little of it has readings (a thin wall, a narrow rim).
+    auto normal = normal_between(depth, camera, grasp.p1.cast<double>(), grasp.p2.cast<double>());
+    if (!normal) normal = surface_normal(depth, camera, u, v);
+    if (const auto& n = normal) {
         approach = n->dot(origin) > 0.0 ? *n : Eigen::Vector3d(-*n);  // into the surface, away from the camera
     }
     Eigen::Vector3d closing = *p2 - *p1;

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 namespace graspfind {
@@ -89,6 +91,63 @@ TEST(SurfaceNormal, NoneWhereAPointItReadsIsMissing) {
     plane.at(80, 62) = std::numeric_limits<double>::quiet_NaN();         // the point below
     EXPECT_FALSE(surface_normal(plane.view(), kCamera, 80, 60));
     EXPECT_TRUE(surface_normal(plane.view(), kCamera, 80, 60, 1));  // reach 1 skips it
+}
+
+// The angle (radians) between a normal and the plane's, up to sign.
+double tilt_from(const Eigen::Vector3d& n, const Eigen::Vector3d& truth) {
+    return std::acos(std::min(1.0, std::abs(n.dot(truth))));
+}
+
+TEST(NormalBetween, IsThePlanesNormalOnAnExactPlane) {
+    const PlaneImage plane = tilted();
+    const auto n = normal_between(plane.view(), kCamera, {50.0, 40.0}, {90.0, 70.0});
+    ASSERT_TRUE(n);
+    EXPECT_NEAR(n->norm(), 1.0, 1e-12);
+    EXPECT_LT(tilt_from(*n, plane.normal), 1e-6);
+}
+
+TEST(NormalBetween, StaysWithinThreeDegreesOnSensorNoiseWhereFourPointsTiltByTens) {
+    // 2.6 mm of noise at 0.8 m (a structured-light sensor at twice its typical noise), 1.6 mm pixels.
+    PlaneImage plane = frontal();
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.0026);
+    for (double& z : plane.depth) z += noise(rng);
+    double worst_fitted = 0.0, worst_four = 0.0;
+    for (int k = 0; k < 10; ++k) {
+        const Eigen::Vector2d p1(30.0 + 8 * k, 40.0 + 3 * k), p2 = p1 + Eigen::Vector2d(30.0, 20.0);
+        const auto n = normal_between(plane.view(), kCamera, p1, p2);
+        ASSERT_TRUE(n);
+        worst_fitted = std::max(worst_fitted, tilt_from(*n, plane.normal));
+        const Eigen::Vector2d mid = (p1 + p2) / 2.0;
+        const auto four = surface_normal(plane.view(), kCamera, static_cast<int>(mid.x()), static_cast<int>(mid.y()));
+        ASSERT_TRUE(four);
+        worst_four = std::max(worst_four, tilt_from(*four, plane.normal));
+    }
+    EXPECT_LT(worst_fitted, 3.0 * M_PI / 180.0);  // some 1.5 mm over a finger's 3 cm
+    EXPECT_GT(worst_four, 20.0 * M_PI / 180.0);   // what the pose read before
+}
+
+TEST(NormalBetween, IgnoresTheTableBesideANarrowTopAndAFlyingPixel) {
+    // A frontal top 5 cm above a tilted table, 10 px wide across a 40 px grasp: the square between
+    // the contacts is mostly table, 5 cm and more deeper, which the slope gate leaves out.
+    PlaneImage scene = tilted();
+    for (int v = 0; v < kRows; ++v) {
+        for (int u = 0; u < kCols; ++u) {
+            if (v >= 55 && v < 65 && u >= 50 && u <= 110) scene.at(u, v) = 0.60;
+        }
+    }
+    scene.at(80, 60) = 0.63;  // a mixed reading between the top and the table
+    const auto n = normal_between(scene.view(), kCamera, {60.0, 60.0}, {100.0, 60.0});
+    ASSERT_TRUE(n);
+    EXPECT_LT(tilt_from(*n, Eigen::Vector3d::UnitZ()), 1e-6);
+}
+
+TEST(NormalBetween, NoneBetweenContactsTooCloseOrWithoutReadings) {
+    PlaneImage plane = frontal();
+    EXPECT_FALSE(normal_between(plane.view(), kCamera, {50.0, 50.0}, {50.0, 50.0}));  // one point
+    EXPECT_FALSE(normal_between(plane.view(), kCamera, {50.0, 50.0}, {55.0, 50.0}));  // the insets meet
+    for (double& z : plane.depth) z = 0.0;
+    EXPECT_FALSE(normal_between(plane.view(), kCamera, {30.0, 50.0}, {90.0, 50.0}));  // no readings
 }
 
 TEST(RayPlane, MeetsThePlaneWhereThePixelSeesIt) {

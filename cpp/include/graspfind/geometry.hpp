@@ -19,6 +19,14 @@ std::optional<Eigen::Vector3d> point_at(const DepthView& depth, const Camera& ca
 std::optional<Eigen::Vector3d> surface_normal(const DepthView& depth, const Camera& camera, int u, int v,
                                               int reach = 2);
 
+// Unit normal of the plane fitted (in 3-D, least squares) to the surface between two contacts:
+// the readings on a grid over the square whose middle line is the segment p1-p2, less an inset at
+// each end, with the readings far from the plane trimmed twice. Hundreds of readings, not four:
+// on a sensor's noisy depth, differences 2 px apart tilt a normal by tens of degrees. None where
+// fewer than a dozen readings remain. Its sign is arbitrary.
+std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Camera& camera, const Eigen::Vector2d& p1,
+                                              const Eigen::Vector2d& p2);
+
 //! Where the ray through `pixel` meets the plane (normal, a point on it), if in front of the camera.
 std::optional<Eigen::Vector3d> ray_plane(const Camera& camera, const Eigen::Vector2d& pixel,
                                          const Eigen::Vector3d& plane_normal, const Eigen::Vector3d& plane_point);
