@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 namespace graspfind {
 namespace {
@@ -99,9 +100,20 @@ void for_each_pixel_in(const Polygon& hull, int rows, int cols, int step, Visit&
     }
 }
 
+// A reading under a finger's path: how far out from the grasp's origin along the closing line
+// (on the finger's side) and how far down the approach (the grasp frame's x and z).
+struct Obstacle {
+    double out, down;
+};
+
 // With a camera: the finger boxes in the grasp frame of attach_pose, projected into the image.
-// One function of about 65 lines on purpose: the two fingers' boxes, their footprints and the
-// closing depth share the grasp frame and the pre-grasp opening, which pieces would pass around.
+// The fingers first try the nominal opening; stopped short of finger_depth_m there, they try
+// wider ones, a pixel's footprint apart, up to a second clearance margin a side (and the maximum
+// opening), and keep the narrowest at which they reach full depth, else the one at which they get
+// deepest. A sensor's silhouette is ragged by a pixel or two (lateral noise, flying pixels), so a
+// contact may lie a few millimetres inside the object's outline, and the nominal fingers strike
+// the outline's true edge. No further: a finger moved well beyond its contact would close on
+// whatever it passed (a ledge, a wall, a neighbour), not on the contact.
 void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camera, const Config& config) {
     Grasp frame;
     static_cast<Candidate&>(frame) = c;
@@ -111,16 +123,11 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
     c.pre_grasp_opening_m.reset();
     c.pre_grasp_opening_px = 0.0;
     if (!frame.pose || !frame.width_m) return;
-    const double pre = std::min(*frame.width_m + 2.0 * config.clearance_margin_m, config.max_opening_m);
-    c.pre_grasp_opening_m = pre;
+    const double nominal = std::min(*frame.width_m + 2.0 * config.clearance_margin_m, config.max_opening_m);
     const Eigen::Matrix3d R = frame.pose->block<3, 3>(0, 0);
     const Eigen::Vector3d origin = frame.pose->block<3, 1>(0, 3);
     const Eigen::Vector3d closing = R.col(0), across = R.col(1), approach = R.col(2);
-    const double half = pre / 2.0, d = config.finger_depth_m;
-    const Eigen::Vector3d pad_1 = origin - half * closing, pad_2 = origin + half * closing;
-    c.pre_grasp_opening_px = pad_1.z() > 0.0 && pad_2.z() > 0.0
-                                 ? (project(camera, pad_2) - project(camera, pad_1)).norm()
-                                 : pre * camera.fx / origin.z();
+    const double d = config.finger_depth_m, t = config.finger_thickness_m, w = config.finger_pad_width_m;
 
     // q = R^T (P - origin) for the point P seen at (u, v) with depth z: P = z * ray(u, v), and
     // R^T ray is affine in u and v, so each reading costs a few multiply-adds.
@@ -128,43 +135,87 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
     const Eigen::Vector3d per_v = R.transpose() * Eigen::Vector3d(0.0, 1.0 / camera.fy, 0.0);
     const Eigen::Vector3d at_0 = R.transpose() * Eigen::Vector3d(-camera.cx / camera.fx, -camera.cy / camera.fy, 1.0);
     const Eigen::Vector3d shift = R.transpose() * origin;
-    const double t = config.finger_thickness_m, w = config.finger_pad_width_m;
     // Every second row and column where a finger is at least kSparseFromPx pixels thick: what is
     // 2 pixels wide or more is still seen, at a quarter of the reads.
     const int step = t * camera.fx / origin.z() >= kSparseFromPx ? 2 : 1;
-    double free = d;
-    for (const double side : {-1.0, 1.0}) {
-        Polygon corners;
-        for (const double x : {half, half + t}) {
-            for (const double y : {-w / 2.0, w / 2.0}) {
-                for (const double z : {-d, d}) {
-                    const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
-                    if (!(p.z() > 0.0)) return;  // the finger's path reaches behind the camera: it fails
-                    const Eigen::Vector2d pixel = project(camera, p);
-                    if (!(pixel.cwiseAbs().maxCoeff() <= kFar)) return;  // nor can a path out of all reach pass
-                    corners.add(pixel);
+
+    // Calls strike(obstacle) for each reading under either finger's path with its inner face
+    // anywhere from `inner` to `outer` out from the origin: the region both fingers sweep. False
+    // when a path reaches behind the camera or out of all reach (then no opening passes); stops
+    // early when strike returns false.
+    const auto scan = [&](double inner, double outer, const auto& strike) {
+        for (const double side : {-1.0, 1.0}) {
+            Polygon corners;
+            for (const double x : {inner, outer + t}) {
+                for (const double y : {-w / 2.0, w / 2.0}) {
+                    for (const double z : {-d, d}) {
+                        const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
+                        if (!(p.z() > 0.0)) return false;  // the finger's path reaches behind the camera
+                        const Eigen::Vector2d pixel = project(camera, p);
+                        if (!(pixel.cwiseAbs().maxCoeff() <= kFar)) return false;  // out of all reach
+                        corners.add(pixel);
+                    }
                 }
             }
+            bool more = true;
+            for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, step, [&](int u, int v) {
+                const double z = depth.at(v, u);
+                if (!valid_depth(z)) return true;
+                const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
+                const Eigen::Vector3d q = z * ray - shift;                 // the reading in the grasp frame
+                // What a finger would strike on its way down: a reading in its footprint (the box's
+                // extent across the approach) above its tip's deepest point. A reading beside the
+                // footprint that only hides part of the path from the camera (the grasped body seen
+                // along a ray tilted from the approach, mostly) is not, nor is one in the closing
+                // stroke between the pad and the contact, which the pad meets as it closes.
+                const double out = side * q.x();
+                if (out < inner || out > outer + t || std::abs(q.y()) > w / 2.0 || q.z() >= d) return true;
+                more = strike(Obstacle{out, q.z()});
+                return more;
+            });
+            if (!more) break;
         }
-        // The finger's path in the grasp frame, from finger_depth_m above the contacts down to
-        // the fingertips: the box whose image is the hull, so every ray tested passes through it.
-        const Eigen::Vector3d lo(side > 0.0 ? half : -half - t, -w / 2.0, -d);
-        const Eigen::Vector3d hi(side > 0.0 ? half + t : -half, w / 2.0, d);
-        for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, step, [&](int u, int v) {
-            const double z = depth.at(v, u);
-            if (!valid_depth(z)) return true;
-            const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
-            const Eigen::Vector3d q = z * ray - shift;                 // the reading in the grasp frame
-            // What the finger would strike on its way down: a reading in its footprint (the box's
-            // extent across the approach) above its tip's deepest point. A reading beside the
-            // footprint that only hides part of the path from the camera (the grasped body seen
-            // along a ray tilted from the approach, mostly) is not, nor is one in the closing
-            // stroke between the pad and the contact, which the pad meets as it closes.
-            if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y() || q.z() >= hi.z()) return true;
-            free = std::min(free, q.z());
+        return true;
+    };
+    // How far down fingers opened to 2 * half get, among the obstacles.
+    const auto depth_at = [&](const std::vector<Obstacle>& obstacles, double half) {
+        double free = d;
+        for (const Obstacle& o : obstacles) {
+            if (o.out >= half && o.out <= half + t) free = std::min(free, o.down);
+        }
+        return free;
+    };
+
+    // The opening's report, in metres and pixels (set before a test that fails outright).
+    const auto report_opening = [&](double pre) {
+        c.pre_grasp_opening_m = pre;
+        const Eigen::Vector3d pad_1 = origin - pre / 2.0 * closing, pad_2 = origin + pre / 2.0 * closing;
+        c.pre_grasp_opening_px = pad_1.z() > 0.0 && pad_2.z() > 0.0
+                                     ? (project(camera, pad_2) - project(camera, pad_1)).norm()
+                                     : pre * camera.fx / origin.z();
+    };
+    report_opening(nominal);
+    double pre = nominal, free = d;
+    if (!scan(nominal / 2.0, nominal / 2.0, [&](const Obstacle& o) {
+            free = std::min(free, o.down);
             return free > 0.0;
-        });
+        })) {
+        return;
     }
+    const double widest = std::min(config.max_opening_m, nominal + 2.0 * config.clearance_margin_m) / 2.0;
+    if (free < d && nominal / 2.0 < widest) {
+        std::vector<Obstacle> obstacles;
+        scan(nominal / 2.0, widest, [&](const Obstacle& o) {
+            obstacles.push_back(o);
+            return true;
+        });
+        const double pixel_m = origin.z() / camera.fx;
+        for (double half = nominal / 2.0 + pixel_m; half <= widest && free < d; half += pixel_m) {
+            const double wider = depth_at(obstacles, half);
+            if (wider > free) free = wider, pre = 2.0 * half;
+        }
+    }
+    if (pre != nominal) report_opening(pre);
     c.closing_depth_m = std::max(0.0, free);
     c.clearance_passed = c.closing_depth_m >= config.min_closing_depth_m;
 }

@@ -153,6 +153,35 @@ TEST(Clearance, TheGraspedBodyBulgingOutUnderAPadStopsItThereAndPassesWhenDeepEn
     EXPECT_NEAR(shallow.closing_depth_m, 0.002, 1e-6);
 }
 
+TEST(Clearance, ARaggedOutlineWithTheContactInsideItOpensThePadsPastIt) {
+    // A sensor's silhouette: two rows in four of the block's top stick out 2 px beyond its +u side,
+    // and the contact lies 4 px (4.4 mm) inside that side, so the pad's inner face at the nominal
+    // 5 mm margin is 0.6 mm past the side, over the protrusions, level with the contacts.
+    Scene s = block_and({});
+    const Box& b = s.boxes[0];
+    const int edge = static_cast<int>(std::floor(b.u + b.size_u / 2));
+    for (int v = static_cast<int>(b.v - b.size_v / 2); v <= static_cast<int>(b.v + b.size_v / 2); ++v) {
+        if (v % 4 >= 2) continue;  // 2 px tall, as the sparse grid of clearance.cpp sees them
+        for (int u = edge + 1; u <= edge + 2; ++u) s.at(u, v) = static_cast<float>(kTopM);
+    }
+    const Config config;
+    Candidate c = across_block(s);
+    c.p2.x() -= 4;
+    c.center = (c.p1 + c.p2).cast<double>() / 2.0;
+    c.width_px = c.p2.x() - c.p1.x();
+    check_clearance(c, s.depth_view(), test::camera_for(s, kFx), config);
+    EXPECT_TRUE(c.clearance_passed);
+    EXPECT_DOUBLE_EQ(c.closing_depth_m, config.finger_depth_m);
+    ASSERT_TRUE(c.pre_grasp_opening_m);
+    Grasp posed;
+    static_cast<Candidate&>(posed) = c;
+    attach_pose(posed, s.depth_view(), test::camera_for(s, kFx));
+    const double nominal = *posed.width_m + 2.0 * config.clearance_margin_m;
+    EXPECT_GT(*c.pre_grasp_opening_m, nominal + 0.001);  // past the protrusions' 2.2 mm less 0.6
+    EXPECT_LE(*c.pre_grasp_opening_m, nominal + 2.0 * config.clearance_margin_m);
+    EXPECT_NEAR(c.pre_grasp_opening_px, px(*c.pre_grasp_opening_m), 0.5);
+}
+
 TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {
     Scene s = block_and({});
     const Config config;

@@ -2,23 +2,24 @@
 //
 // The gripper (Config, metres) opens to the pre-grasp width
 //   pre_grasp_opening_m = min(width_m + 2 * clearance_margin_m, max_opening_m),
-// descends along the grasp's approach (the pose attach_pose gives it: z into the surface, x the
-// closing line), stops where a finger first strikes something or its tip is finger_depth_m below
-// the contacts, whichever is higher, and closes there. Each finger is a box finger_thickness_m along
-// x, beyond the pad's inner face at x = +-pre_grasp_opening_m / 2, and finger_pad_width_m along y:
-// its footprint. What it strikes on the way down is a depth reading in its footprint above its
-// tip's deepest point (z < finger_depth_m in the grasp frame): a neighbour, a bin wall, the
-// object's own lip, or the grasped body itself where it bulges out under the pad. The closing
-// depth is the highest such reading's z (at most finger_depth_m, 0 when it is level with the
-// contacts or above), and the candidate passes when the fingers get at least min_closing_depth_m
-// below the contacts: stopped deeper, the pads still close on the contacts' side faces, and what
-// stopped them (the object's own flank curving out below a contact, a lower neighbour) is under the
-// fingers, not between them and the object. Readings in the closing stroke, between a contact and
-// its pad (the object itself, a side curving away), never block: the pad meets them as it closes.
-// Nor do readings beside the footprint that only hide part of the path from the camera (the
-// grasped body seen along rays tilted from the approach), nor missing readings. The readings
-// tested are those onto which each finger's path from finger_depth_m above the contacts down to
-// finger_depth_m below projects.
+// or, where fingers opened so would be stopped short of finger_depth_m, to the narrowest opening
+// up to a second clearance_margin_m a side at which they are not (else the one at which they get
+// deepest): a sensor's ragged silhouette puts a contact a pixel or two inside the object's
+// outline, and the gripper opens past the outline, as a user's would. It then descends along the
+// grasp's approach (the pose attach_pose gives it: z into the surface, x the closing line), stops where a finger first
+// strikes something or its tip is finger_depth_m below the contacts, whichever is higher, and closes there. Each finger
+// is a box finger_thickness_m along x, beyond the pad's inner face at x = +-pre_grasp_opening_m / 2, and
+// finger_pad_width_m along y: its footprint. What it strikes on the way down is a depth reading in its footprint above
+// its tip's deepest point (z < finger_depth_m in the grasp frame): a neighbour, a bin wall, the object's own lip, or
+// the grasped body itself where it bulges out under the pad. The closing depth is the highest such reading's z (at most
+// finger_depth_m, 0 when it is level with the contacts or above), and the candidate passes when the fingers get at
+// least min_closing_depth_m below the contacts: stopped deeper, the pads still close on the contacts' side faces, and
+// what stopped them (the object's own flank curving out below a contact, a lower neighbour) is under the fingers, not
+// between them and the object. Readings in the closing stroke, between a contact and its pad (the object itself, a side
+// curving away), never block: the pad meets them as it closes. Nor do readings beside the footprint that only hide part
+// of the path from the camera (the grasped body seen along rays tilted from the approach), nor missing readings. The
+// readings tested are those onto which each finger's path from finger_depth_m above the contacts down to finger_depth_m
+// below projects.
 //
 // Without a camera the same test runs in pixels: the fingers are rectangles finger_thickness_px
 // by finger_pad_width_px beyond the inner faces at +-(width_px + 2 * clearance_margin_px) / 2

@@ -148,7 +148,8 @@ struct Config {
     double finger_depth_m = 0.015;      //!< how far below the contacts the fingertips close
     //! Fingers stopped by something higher than this below the contacts cannot hold: clearance fails.
     double min_closing_depth_m = 0.005;
-    double clearance_margin_m = 0.005;  //!< each pad opens this far outside its contact before descending
+    //! each pad opens this far outside its contact before descending (up to twice as far: clearance.hpp)
+    double clearance_margin_m = 0.005;
     double finger_pad_width_px = 14.0;  //!< without a camera (0.02 m at the report's qhigh scale)
     double finger_thickness_px = 8.0;   //!< without a camera
     double clearance_margin_px = 4.0;   //!< without a camera
