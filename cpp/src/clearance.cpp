@@ -106,6 +106,13 @@ struct Obstacle {
     double out, down;
 };
 
+// How fingers fit along a grasp frame: the opening they descend at (metres and pixels) and how
+// far below the contacts they get (closing depth before the floor at 0). Not built: no frame.
+struct FingerFit {
+    bool built = false;
+    double pre = 0.0, pre_px = 0.0, free = 0.0;
+};
+
 // With a camera: the finger boxes in the grasp frame of attach_pose, projected into the image.
 // The fingers first try the nominal opening; stopped short of finger_depth_m there, they try
 // wider ones, a pixel's footprint apart, up to a second clearance margin a side (and the maximum
@@ -114,15 +121,10 @@ struct Obstacle {
 // contact may lie a few millimetres inside the object's outline, and the nominal fingers strike
 // the outline's true edge. No further: a finger moved well beyond its contact would close on
 // whatever it passed (a ledge, a wall, a neighbour), not on the contact.
-void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camera, const Config& config) {
-    Grasp frame;
-    static_cast<Candidate&>(frame) = c;
-    attach_pose(frame, depth, camera);
-    c.closing_depth_m = 0.0;
-    c.clearance_passed = false;
-    c.pre_grasp_opening_m.reset();
-    c.pre_grasp_opening_px = 0.0;
-    if (!frame.pose || !frame.width_m) return;
+FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& camera, const Config& config) {
+    FingerFit fit;
+    if (!frame.pose || !frame.width_m) return fit;
+    fit.built = true;
     const double nominal = std::min(*frame.width_m + 2.0 * config.clearance_margin_m, config.max_opening_m);
     const Eigen::Matrix3d R = frame.pose->block<3, 3>(0, 0);
     const Eigen::Vector3d origin = frame.pose->block<3, 1>(0, 3);
@@ -186,13 +188,12 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
         return free;
     };
 
-    // The opening's report, in metres and pixels (set before a test that fails outright).
+    // The opening's report, in metres and pixels (the nominal one for a test that fails outright).
     const auto report_opening = [&](double pre) {
-        c.pre_grasp_opening_m = pre;
+        fit.pre = pre;
         const Eigen::Vector3d pad_1 = origin - pre / 2.0 * closing, pad_2 = origin + pre / 2.0 * closing;
-        c.pre_grasp_opening_px = pad_1.z() > 0.0 && pad_2.z() > 0.0
-                                     ? (project(camera, pad_2) - project(camera, pad_1)).norm()
-                                     : pre * camera.fx / origin.z();
+        fit.pre_px = pad_1.z() > 0.0 && pad_2.z() > 0.0 ? (project(camera, pad_2) - project(camera, pad_1)).norm()
+                                                        : pre * camera.fx / origin.z();
     };
     report_opening(nominal);
     double pre = nominal, free = d;
@@ -200,7 +201,7 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
             free = std::min(free, o.down);
             return free > 0.0;
         })) {
-        return;
+        return fit;
     }
     const double widest = std::min(config.max_opening_m, nominal + 2.0 * config.clearance_margin_m) / 2.0;
     if (free < d && nominal / 2.0 < widest) {
@@ -216,7 +217,42 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
         }
     }
     if (pre != nominal) report_opening(pre);
-    c.closing_depth_m = std::max(0.0, free);
+    fit.free = std::max(0.0, free);
+    return fit;
+}
+
+// The fingers along the surface's normal (attach_pose's), and where they are stopped short, along
+// `down` made perpendicular to the closing line, if that is a different approach within 60
+// degrees of down: the one along which they get deeper.
+void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camera, const Config& config,
+                       const std::optional<Eigen::Vector3d>& down) {
+    c.approach.reset();
+    Grasp frame;
+    static_cast<Candidate&>(frame) = c;
+    attach_pose(frame, depth, camera);
+    FingerFit fit = fingers_fit(frame, depth, camera, config);
+    const auto p1 = point_at(depth, camera, c.p1.x(), c.p1.y()), p2 = point_at(depth, camera, c.p2.x(), c.p2.y());
+    if (fit.built && fit.free < config.finger_depth_m && down && p1 && p2 && *p1 != *p2) {
+        const Eigen::Vector3d line = (*p2 - *p1).normalized();
+        const Eigen::Vector3d from_above = *down - down->dot(line) * line;
+        const Eigen::Vector3d surface = frame.pose->block<3, 1>(0, 2);
+        constexpr double kMinSine = 0.5, kSameCosine = 0.99985;  // 60 degrees from down; 1 degree
+        if (from_above.norm() >= kMinSine && std::abs(from_above.normalized().dot(surface)) < kSameCosine) {
+            Grasp other = frame;
+            other.approach = from_above.normalized();
+            attach_pose(other, depth, camera);
+            const FingerFit along = fingers_fit(other, depth, camera, config);
+            if (along.built && along.free > fit.free) fit = along, c.approach = other.approach;
+        }
+    }
+    c.closing_depth_m = 0.0;
+    c.clearance_passed = false;
+    c.pre_grasp_opening_m.reset();
+    c.pre_grasp_opening_px = 0.0;
+    if (!fit.built) return;
+    c.pre_grasp_opening_m = fit.pre;
+    c.pre_grasp_opening_px = fit.pre_px;
+    c.closing_depth_m = fit.free;
     c.clearance_passed = c.closing_depth_m >= config.min_closing_depth_m;
 }
 
@@ -252,17 +288,17 @@ void check_in_pixels(Candidate& c, const DepthView& depth, const Config& config)
 }  // namespace
 
 void check_clearance(Candidate& candidate, const DepthView& depth, const std::optional<Camera>& camera,
-                     const Config& config) {
+                     const Config& config, const std::optional<Eigen::Vector3d>& down) {
     if (camera) {
-        check_with_camera(candidate, depth, *camera, config);
+        check_with_camera(candidate, depth, *camera, config, down);
     } else {
         check_in_pixels(candidate, depth, config);
     }
 }
 
 int drop_blocked(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
-                 const Config& config) {
-    for (Candidate& c : candidates) check_clearance(c, depth, camera, config);
+                 const Config& config, const std::optional<Eigen::Vector3d>& down) {
+    for (Candidate& c : candidates) check_clearance(c, depth, camera, config, down);
     const auto before = candidates.size();
     candidates.erase(
         std::remove_if(candidates.begin(), candidates.end(), [](const Candidate& c) { return !c.clearance_passed; }),

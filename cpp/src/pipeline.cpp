@@ -208,13 +208,14 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     std::vector<Candidate> candidates = candidates_of(depth, rgb, camera, config, workspace, explanation, frame);
     // Clearance on the depth the search read: on every candidate when it is required (those that
     // fail are dropped before they lend support to others), else on the grasps returned only.
-    const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, config) : 0;
+    const std::optional<Eigen::Vector3d> down = camera ? frame.support.normal(*camera) : std::nullopt;
+    const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, config, down) : 0;
     if (explanation) explanation->clearance_rejected = dropped;
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
     if (!config.require_clearance) {
-        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, config);
+        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, config, down);
     }
     if (camera) {
         // The pose from the depth the search read: filled and smoothed where it was conditioned.
@@ -278,7 +279,8 @@ void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera) {
     Eigen::Vector3d approach = origin.normalized();  // the viewing ray, if no normal
     // The surface the gripper straddles, fitted between the contacts; the normal at the centre
     // where too little of it has readings (a thin wall, a narrow rim).
-    auto normal = normal_between(depth, camera, grasp.p1.cast<double>(), grasp.p2.cast<double>());
+    auto normal = grasp.approach;
+    if (!normal) normal = normal_between(depth, camera, grasp.p1.cast<double>(), grasp.p2.cast<double>());
     if (!normal) normal = surface_normal(depth, camera, u, v);
     if (const auto& n = normal) {
         approach = n->dot(origin) > 0.0 ? *n : Eigen::Vector3d(-*n);  // into the surface, away from the camera

@@ -182,6 +182,50 @@ TEST(Clearance, ARaggedOutlineWithTheContactInsideItOpensThePadsPastIt) {
     EXPECT_NEAR(c.pre_grasp_opening_px, px(*c.pre_grasp_opening_m), 0.5);
 }
 
+TEST(Clearance, FingersStoppedAlongTheSurfacesNormalComeFromAboveWhereThatIsFree) {
+    // The block on a table tilted 30 degrees along v: the surface between the contacts faces 30
+    // degrees off the optical axis, which is `down` here. Beside the +u finger stand two posts, 3
+    // mm beyond its pad's ends along v and 2 cm above the contacts: the finger tilted with the
+    // surface swings its footprint over one of them, the one from above passes between them.
+    Scene s = block_and({});
+    s.tilt_dv = std::tan(M_PI / 6.0) * kTableM / kFx;
+    const Config config;
+    const Box b = s.boxes[0];
+    const double finger_u = b.u + b.size_u / 2 + px(config.clearance_margin_m + config.finger_thickness_m / 2);
+    for (const double side : {-1.0, 1.0}) {
+        const double post_v = b.v + side * px(config.finger_pad_width_m / 2 + 0.003 + 0.0025);
+        s.boxes.push_back(Box{finger_u, post_v, px(config.finger_thickness_m), px(0.005), 0.0, 0.07});
+    }
+    s.render();
+    const Camera camera = test::camera_for(s, kFx);
+    Candidate tilted = across_block(s);
+    check_clearance(tilted, s.depth_view(), camera, config);
+    EXPECT_FALSE(tilted.clearance_passed);
+    EXPECT_FALSE(tilted.approach);
+
+    Candidate from_above = across_block(s);
+    check_clearance(from_above, s.depth_view(), camera, config, Eigen::Vector3d::UnitZ());
+    EXPECT_TRUE(from_above.clearance_passed);
+    EXPECT_DOUBLE_EQ(from_above.closing_depth_m, config.finger_depth_m);
+    ASSERT_TRUE(from_above.approach);
+    EXPECT_GT(from_above.approach->z(), 0.999);
+    Grasp posed;
+    static_cast<Candidate&>(posed) = from_above;
+    attach_pose(posed, s.depth_view(), camera);  // the pose takes the approach the fingers fit along
+    ASSERT_TRUE(posed.pose);
+    const Eigen::Vector3d approach = posed.pose->block<3, 1>(0, 2);
+    EXPECT_LT((approach - *from_above.approach).norm(), 1e-12);
+
+    // Where the surface's own approach fits, it stays, and `down` is not tried.
+    Scene open = block_and({});
+    open.tilt_dv = s.tilt_dv;
+    open.render();
+    Candidate free = across_block(open);
+    check_clearance(free, open.depth_view(), camera, config, Eigen::Vector3d::UnitZ());
+    EXPECT_TRUE(free.clearance_passed);
+    EXPECT_FALSE(free.approach);
+}
+
 TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {
     Scene s = block_and({});
     const Config config;

@@ -47,12 +47,18 @@ namespace graspfind {
 // their way, at most finger_depth_m; 0 when something is in the way above the contacts) and
 // clearance_passed (closing_depth_m reached min_closing_depth_m). A candidate whose grasp frame cannot
 // be built, or whose finger path reaches behind the camera, fails.
+//
+// `down`, the supporting plane's normal away from the camera (camera frame), offers a second
+// approach: down made perpendicular to the closing line, the way a gripper comes from above the
+// table. It is tried where the fingers along the surface's normal are stopped short (the inside of
+// a mug's far wall seen through its rim, a bowl's wall) and kept in candidate.approach where they
+// get deeper along it.
 void check_clearance(Candidate& candidate, const DepthView& depth, const std::optional<Camera>& camera,
-                     const Config& config);
+                     const Config& config, const std::optional<Eigen::Vector3d>& down = std::nullopt);
 
 // check_clearance on every candidate, and the failing ones erased (the others keep their order).
 // Returns how many were erased.
 int drop_blocked(std::vector<Candidate>& candidates, const DepthView& depth, const std::optional<Camera>& camera,
-                 const Config& config);
+                 const Config& config, const std::optional<Eigen::Vector3d>& down = std::nullopt);
 
 }  // namespace graspfind

@@ -97,9 +97,10 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
                               Explanation* explanation = nullptr);
 
 // The grasp's pose in the camera frame: origin at the 3-D midpoint of the two contacts,
-// z the approach direction (into the surface along its normal, estimated from the depths
-// around the centre; the viewing ray where they are missing), x the closing direction p1 -> p2
-// made orthogonal to z, y = z x x. Also sets width_m, the 3-D distance between the contacts.
+// z the approach direction (the grasp's own approach where the clearance stage chose one; else
+// into the surface between the contacts along its normal, fitted to the depths there; the viewing
+// ray where they are missing), x the closing direction p1 -> p2 made orthogonal to z, y = z x x.
+// Also sets width_m, the 3-D distance between the contacts.
 void attach_pose(Grasp& grasp, const DepthView& depth, const Camera& camera);
 
 // Sets pose_world = camera_pose * pose on every grasp with a pose; camera_pose is the camera's
