@@ -223,7 +223,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
 
 // The fingers along the surface's normal (attach_pose's), and where they are stopped short, along
 // `down` made perpendicular to the closing line, if that is a different approach within 60
-// degrees of down: the one along which they get deeper.
+// degrees of down: the one along which they get deeper, kept in c.approach.
 void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camera, const Config& config,
                        const std::optional<Eigen::Vector3d>& down) {
     c.approach.reset();
@@ -242,9 +242,10 @@ void check_with_camera(Candidate& c, const DepthView& depth, const Camera& camer
             other.approach = from_above.normalized();
             attach_pose(other, depth, camera);
             const FingerFit along = fingers_fit(other, depth, camera, config);
-            if (along.built && along.free > fit.free) fit = along, c.approach = other.approach;
+            if (along.built && along.free > fit.free) fit = along, frame = other;
         }
     }
+    if (frame.pose) c.approach = Eigen::Vector3d(frame.pose->block<3, 1>(0, 2));  // the pose's, not fitted twice
     c.closing_depth_m = 0.0;
     c.clearance_passed = false;
     c.pre_grasp_opening_m.reset();

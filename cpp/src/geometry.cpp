@@ -44,19 +44,26 @@ double median(std::vector<double> values) {  // of a non-empty vector; the upper
 
 std::optional<Eigen::Vector3d> fitted_normal(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& keep,
                                              Eigen::Vector3d& centroid) {
+    // One pass of sums about the first point (the points span centimetres 0.5 m away: about a
+    // point of their own the second moments keep their digits).
+    const Eigen::Vector3d about = points.empty() ? Eigen::Vector3d::Zero() : points.front();
     int n = 0;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d moments = Eigen::Matrix3d::Zero();
     for (std::size_t i = 0; i < points.size(); ++i) {
-        if (keep[i]) sum += points[i], ++n;
+        if (!keep[i]) continue;
+        const Eigen::Vector3d p = points[i] - about;
+        sum += p;
+        moments.selfadjointView<Eigen::Lower>().rankUpdate(p);
+        ++n;
     }
     if (n < kMinPlanePoints) return std::nullopt;
-    centroid = sum / n;
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        if (keep[i]) scatter += (points[i] - centroid) * (points[i] - centroid).transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
-    if (solver.info() != Eigen::Success) return std::nullopt;
+    const Eigen::Vector3d mean = sum / n;
+    centroid = about + mean;
+    Eigen::Matrix3d scatter = moments.selfadjointView<Eigen::Lower>();
+    scatter -= n * mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+    solver.computeDirect(scatter);  // closed form for 3 x 3: a fraction of the iterative solver's time
     const Eigen::Vector3d values = solver.eigenvalues();  // ascending
     if (!(values(1) > 0.0)) return std::nullopt;          // collinear: no plane
     return Eigen::Vector3d(solver.eigenvectors().col(0).normalized());
@@ -116,7 +123,11 @@ std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Came
             if (keep[i]) kept.push_back(residual.back());
         }
         const double limit = std::max(3.0 * 1.4826 * median(kept), 1e-6);
-        for (std::size_t i = 0; i < points.size(); ++i) keep[i] = keep[i] && residual[i] <= limit ? 1 : 0;
+        bool trimmed = false;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            if (keep[i] && residual[i] > limit) keep[i] = 0, trimmed = true;
+        }
+        if (!trimmed) break;  // the same points: the same plane
         normal = fitted_normal(points, keep, centroid);
     }
     return normal;

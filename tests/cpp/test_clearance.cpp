@@ -201,7 +201,8 @@ TEST(Clearance, FingersStoppedAlongTheSurfacesNormalComeFromAboveWhereThatIsFree
     Candidate tilted = across_block(s);
     check_clearance(tilted, s.depth_view(), camera, config);
     EXPECT_FALSE(tilted.clearance_passed);
-    EXPECT_FALSE(tilted.approach);
+    ASSERT_TRUE(tilted.approach);
+    EXPECT_NEAR(tilted.approach->z(), std::cos(M_PI / 6.0), 0.01);  // the surface's normal
 
     Candidate from_above = across_block(s);
     check_clearance(from_above, s.depth_view(), camera, config, Eigen::Vector3d::UnitZ());
@@ -216,14 +217,15 @@ TEST(Clearance, FingersStoppedAlongTheSurfacesNormalComeFromAboveWhereThatIsFree
     const Eigen::Vector3d approach = posed.pose->block<3, 1>(0, 2);
     EXPECT_LT((approach - *from_above.approach).norm(), 1e-12);
 
-    // Where the surface's own approach fits, it stays, and `down` is not tried.
+    // Where the surface's own approach fits, it stays.
     Scene open = block_and({});
     open.tilt_dv = s.tilt_dv;
     open.render();
     Candidate free = across_block(open);
     check_clearance(free, open.depth_view(), camera, config, Eigen::Vector3d::UnitZ());
     EXPECT_TRUE(free.clearance_passed);
-    EXPECT_FALSE(free.approach);
+    ASSERT_TRUE(free.approach);
+    EXPECT_NEAR(free.approach->z(), std::cos(M_PI / 6.0), 0.01);
 }
 
 TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {

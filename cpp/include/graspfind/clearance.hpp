@@ -51,8 +51,8 @@ namespace graspfind {
 // `down`, the supporting plane's normal away from the camera (camera frame), offers a second
 // approach: down made perpendicular to the closing line, the way a gripper comes from above the
 // table. It is tried where the fingers along the surface's normal are stopped short (the inside of
-// a mug's far wall seen through its rim, a bowl's wall) and kept in candidate.approach where they
-// get deeper along it.
+// a mug's far wall seen through its rim, a bowl's wall) and kept where they get deeper along it.
+// The approach tested is left in candidate.approach, which attach_pose then uses.
 void check_clearance(Candidate& candidate, const DepthView& depth, const std::optional<Camera>& camera,
                      const Config& config, const std::optional<Eigen::Vector3d>& down = std::nullopt);
 

@@ -172,8 +172,9 @@ struct Candidate {
     double pre_grasp_opening_px = 0.0;          //!< the same in pixels
     double closing_depth_m = 0.0;               //!< how far below the contacts the fingertips get (<= finger_depth_m)
     bool clearance_passed = false;              //!< both fingers reach finger_depth_m unobstructed
-    //! The approach (camera frame, unit) where the clearance stage chose the support's side over the
-    //! surface between the contacts (clearance.hpp); attach_pose uses it. None: the surface's.
+    //! The approach (camera frame, unit) the clearance stage tested the fingers along: the surface's
+    //! normal between the contacts, or the support's side where they fit better so (clearance.hpp).
+    //! attach_pose uses it; none before the stage, or where it built no grasp frame.
     std::optional<Eigen::Vector3d> approach;
 };
 
