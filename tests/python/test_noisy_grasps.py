@@ -1,0 +1,76 @@
+"""find_grasp's poses and fingers on sensor frames (graspfind.sim.sensors at twice their noise).
+
+On such depth a normal from four readings 2 px apart tilts by tens of degrees, and a ragged
+silhouette puts contacts a pixel or two inside an object's outline. The approach is fitted to
+the surface between the contacts, and the fingers open past the outline they would strike.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import graspfind_cpp as gf
+from graspfind.sim import sensor_transform
+from graspfind.trials import SceneTrials, render_scene, scene_spec
+
+
+def tilt_deg(normal, axis):
+    return math.degrees(math.acos(min(1.0, abs(float(np.dot(normal, axis)) / np.linalg.norm(normal)))))
+
+
+def four_point_normal(depth, intrinsics, u, v, reach=2):
+    """The normal of the four readings `reach` px from (u, v): what the pose read before."""
+
+    def point(uu, vv):
+        z = float(depth[vv, uu])
+        return np.array([(uu - intrinsics.cx) / intrinsics.fx * z, (vv - intrinsics.cy) / intrinsics.fy * z, z])
+
+    return np.cross(point(u + reach, v) - point(u - reach, v), point(u, v + reach) - point(u, v - reach))
+
+
+@pytest.fixture(scope="module", params=["structured_light", "active_stereo", "inpainted"])
+def noisy(request):
+    """The UR5's three cubes at qhigh (the table straight below the camera), at twice the noise."""
+    spec = scene_spec(0, seed=0)
+    frame = sensor_transform(request.param, 2.0)(render_scene(spec), np.random.default_rng(spec.seed))
+    return request.param, frame
+
+
+def test_approaches_are_the_tables_normal_where_four_readings_tilt_by_tens_of_degrees(noisy):
+    name, frame = noisy
+    camera = frame.intrinsics.to_camera()
+    grasps = gf.find_grasp(frame.depth, None, camera=camera, n_best=6)
+    assert len(grasps) == 6, name
+    axis = np.array([0.0, 0.0, 1.0])  # the table's normal: qhigh looks straight down
+    tilts = [tilt_deg(np.asarray(g.pose)[:3, 2], axis) for g in grasps]
+    assert max(tilts) < 5.0, (name, tilts)
+    # The frame is one on which the old estimate failed: the four readings at the centres tilt.
+    naive = []
+    for g in grasps:
+        u, v = (int(round(c)) for c in g.center)
+        n = four_point_normal(frame.depth, frame.intrinsics, u, v)
+        if np.linalg.norm(n) > 0 and all(
+            frame.depth[v + dv, u + du] > 0 for du, dv in [(2, 0), (-2, 0), (0, 2), (0, -2)]
+        ):
+            naive.append(tilt_deg(n, axis))
+    assert naive and max(naive) > 15.0, (name, naive)
+
+
+def test_the_trials_hold_every_grasp_at_twice_a_structured_light_sensors_noise():
+    """Before the fitted approach and the wider opening, 3 of these 6 fingers landed on the cubes."""
+    spec = scene_spec(0, seed=0)
+    with SceneTrials(spec, "qhigh", sensor_transform("structured_light", 2.0)) as scene:
+        record = scene.run(None, 6)
+    top = record["trials"][:6]
+    assert len(top) == 6
+    assert [t["reason"] for t in top] == ["held"] * 6
+
+
+def test_jaws_open_past_a_ragged_outline_by_at_most_a_second_margin(noisy):
+    name, frame = noisy
+    config = gf.Config()
+    grasps = gf.find_grasp(frame.depth, None, camera=frame.intrinsics.to_camera(), n_best=12)
+    extra = [g.pre_grasp_opening_m - (g.width_m + 2 * config.clearance_margin_m) for g in grasps]
+    assert min(extra) > -1e-9 and max(extra) < 2 * config.clearance_margin_m + 1e-9, (name, extra)
+    assert max(extra) > 0.001, (name, extra)  # some fingers would strike the outline at the nominal opening
