@@ -7,10 +7,10 @@ the surface between the contacts, and the fingers open past the outline they wou
 
 import math
 
+import graspfind_cpp as gf
 import numpy as np
 import pytest
 
-import graspfind_cpp as gf
 from graspfind.sim import sensor_transform
 from graspfind.trials import SceneTrials, render_scene, scene_spec
 
