@@ -216,6 +216,10 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
     if (!config.require_clearance) {
         for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, config, down);
+        // Those whose fingers fit first, each part in score order: a user takes the first grasp,
+        // and one the fingers cannot reach (a pinch from rim to base, a finger on a neighbour) is
+        // the worse grasp whatever its support. None is dropped: that is require_clearance's.
+        std::stable_partition(grasps.begin(), grasps.end(), [](const Grasp& g) { return g.clearance_passed; });
     }
     if (camera) {
         // The pose from the depth the search read: filled and smoothed where it was conditioned.

@@ -1,14 +1,18 @@
 #include "graspfind/pipeline.hpp"
 
+#include "graspfind/score.hpp"
 #include "graspfind/search.hpp"
+#include "graspfind/select.hpp"
 #include "scenes.hpp"
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 using namespace graspfind;
 using graspfind::test::Box;
@@ -84,6 +88,43 @@ TEST(FindGrasp, PoseHasTheApproachIntoTheTableAndTheClosingDirectionAsX) {
         EXPECT_NEAR(T(2, 3), 0.55, 1e-6) << "origin on the top face";
         EXPECT_NEAR(*g.width_m, g.width_px * 0.55 / camera.fx, 1e-6);
     }
+}
+
+TEST(FindGrasp, GraspsWhoseFingersFitComeFirstEachPartByScore) {
+    // Three boxes, and a post 8 mm beside the first box's +u side, 2 cm taller: the fingers of
+    // grasps closing along u on that box land on it.
+    Scene s = three_boxes();
+    const Box& b = s.boxes[0];
+    s.boxes.push_back(Box{b.u + b.size_u / 2 + 7 + 4, b.v, 8, 40, 0.0, 0.07});
+    s.render();
+    const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), test::camera_for(s), Config{}, 8);
+    ASSERT_GE(grasps.size(), 6u);
+    std::size_t passing = 0;
+    while (passing < grasps.size() && grasps[passing].clearance_passed) ++passing;
+    ASSERT_GT(passing, 0u);
+    ASSERT_LT(passing, grasps.size());  // some fail: the post is in their way
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+        EXPECT_EQ(grasps[i].clearance_passed, i < passing) << "grasp " << i;
+        if (i + 1 < grasps.size() && i + 1 != passing) {
+            EXPECT_GE(grasps[i].score, grasps[i + 1].score) << i;
+        }
+    }
+    // The same grasps as select_best's: only their order differs.
+    const Config config;
+    const auto candidates = find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s), config);
+    const Similarity similarity = similarity_for(candidates, test::camera_for(s), config);
+    const auto selected =
+        select_best(candidates, score_candidates(candidates, similarity), similarity, config.grasps_per_object, 8);
+    ASSERT_EQ(selected.size(), grasps.size());
+    std::vector<bool> passes;  // in select_best's (score) order
+    for (const Grasp& o : selected) {
+        const auto same = [&](const Grasp& g) { return o.p1 == g.p1 && o.p2 == g.p2; };
+        ASSERT_EQ(std::count_if(grasps.begin(), grasps.end(), same), 1);
+        passes.push_back(std::find_if(grasps.begin(), grasps.end(), same)->clearance_passed);
+    }
+    // By score alone a grasp that fails comes before one that passes: the order is the partition's.
+    const auto first_failing = std::find(passes.begin(), passes.end(), false);
+    EXPECT_NE(std::find(first_failing, passes.end(), true), passes.end());
 }
 
 TEST(FindGrasp, AllZeroOrAllNanDepthGivesNoGraspsNotAnError) {
