@@ -1,6 +1,7 @@
 #include "graspfind/conditioning.hpp"
 
 #include "graspfind/depth.hpp"
+#include "statistics.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -11,12 +12,6 @@
 
 namespace graspfind {
 namespace {
-
-double median_of(std::vector<double>& values) {
-    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-    std::nth_element(values.begin(), middle, values.end());
-    return *middle;
-}
 
 constexpr int kMinNoiseSamples = 50;
 constexpr int kPatchHalfPx = 8;    // a patch spans 17 x 17 pixels,

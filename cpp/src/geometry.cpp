@@ -1,6 +1,7 @@
 #include "graspfind/geometry.hpp"
 
 #include "graspfind/depth.hpp"
+#include "statistics.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -35,12 +36,6 @@ namespace {
 // The least-squares plane's unit normal through the points with keep set (their scatter's
 // smallest axis), or none when fewer than kMinPlanePoints are kept or the points lie on a line.
 constexpr int kMinPlanePoints = 12;
-
-double median(std::vector<double> values) {  // of a non-empty vector; the upper one of an even count
-    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-    std::nth_element(values.begin(), middle, values.end());
-    return *middle;
-}
 
 std::optional<Eigen::Vector3d> fitted_normal(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& keep,
                                              Eigen::Vector3d& centroid) {
@@ -82,16 +77,17 @@ std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Came
     const double inset = std::max(2.0, 0.15 * length), span = length - 2.0 * inset;
     if (!(span >= 2.0)) return std::nullopt;
     const int steps = std::min(16, static_cast<int>(span));
+    // The reading i steps along the segment (from the inset) and `side` of the span across it.
+    const auto reading = [&](int i, double side) {
+        const Eigen::Vector2d pixel = p1 + unit * (inset + span * i / steps) + across * (span * side);
+        return point_at(depth, camera, static_cast<int>(std::lround(pixel.x())),
+                        static_cast<int>(std::lround(pixel.y())));
+    };
     std::vector<Eigen::Vector3d> points;
     points.reserve(static_cast<std::size_t>((steps + 1) * (steps + 1)));
     for (int i = 0; i <= steps; ++i) {
         for (int j = 0; j <= steps; ++j) {
-            const Eigen::Vector2d pixel =
-                p1 + unit * (inset + span * i / steps) + across * (span * (j / static_cast<double>(steps) - 0.5));
-            if (const auto p = point_at(depth, camera, static_cast<int>(std::lround(pixel.x())),
-                                        static_cast<int>(std::lround(pixel.y())))) {
-                points.push_back(*p);
-            }
+            if (const auto p = reading(i, j / static_cast<double>(steps) - 0.5)) points.push_back(*p);
         }
     }
     // The straddled surface, not what lies beyond it: readings within a slope of 1 in 2 (the
@@ -99,21 +95,17 @@ std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Came
     // line's median depth, plus 3 robust sigmas of that line's own spread (the noise).
     std::vector<double> line;
     for (int i = 0; i <= steps; ++i) {
-        const Eigen::Vector2d pixel = p1 + unit * (inset + span * i / steps);
-        if (const auto p = point_at(depth, camera, static_cast<int>(std::lround(pixel.x())),
-                                    static_cast<int>(std::lround(pixel.y())))) {
-            line.push_back(p->z());
-        }
+        if (const auto p = reading(i, 0.0)) line.push_back(p->z());
     }
     if (line.size() < 3) return std::nullopt;
-    const double line_z = median(line);
+    const double line_z = median_of(line);
     for (double& z : line) z = std::abs(z - line_z);
-    const double gate = 0.5 * std::sqrt(0.5) * span * line_z / camera.fx + 3.0 * 1.4826 * median(line);
+    const double gate = 0.5 * std::sqrt(0.5) * span * line_z / camera.fx + 3.0 * robust_sigma(line);
     std::vector<char> keep(points.size(), 1);
     for (std::size_t i = 0; i < points.size(); ++i) keep[i] = std::abs(points[i].z() - line_z) <= gate ? 1 : 0;
     Eigen::Vector3d centroid;
     auto normal = fitted_normal(points, keep, centroid);
-    // Trim what lies off the plane by more than 3 robust sigmas (1.4826 median absolute residuals):
+    // Trim what lies off the plane by more than 3 robust sigmas of the kept readings' residuals:
     // a neighbour, the table beside a narrow object, a flying pixel. A micrometre's floor keeps an
     // exact plane's readings, whose residuals are rounding.
     for (int pass = 0; pass < 2 && normal; ++pass) {
@@ -122,7 +114,7 @@ std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Came
             residual.push_back(std::abs(normal->dot(points[i] - centroid)));
             if (keep[i]) kept.push_back(residual.back());
         }
-        const double limit = std::max(3.0 * 1.4826 * median(kept), 1e-6);
+        const double limit = std::max(3.0 * robust_sigma(kept), 1e-6);
         bool trimmed = false;
         for (std::size_t i = 0; i < points.size(); ++i) {
             if (keep[i] && residual[i] > limit) keep[i] = 0, trimmed = true;

@@ -4,6 +4,7 @@
 #include "graspfind/spatial_hash.hpp"
 
 #include "cpu.hpp"
+#include "statistics.hpp"
 #include "kernels/score_avx2.hpp"
 
 #include <algorithm>
@@ -35,10 +36,9 @@ Similarity similarity_for(const std::vector<Candidate>& candidates, const std::o
         std::vector<double> depths;
         depths.reserve(candidates.size());
         for (const Candidate& c : candidates) depths.push_back(c.depth);
-        const auto middle = depths.begin() + static_cast<std::ptrdiff_t>(depths.size() / 2);
-        std::nth_element(depths.begin(), middle, depths.end());
-        if (!valid_depth(*middle)) throw std::invalid_argument("candidates: median depth is not a positive number");
-        const double px_per_m = camera->fx / *middle;
+        const double median = median_of(depths);
+        if (!valid_depth(median)) throw std::invalid_argument("candidates: median depth is not a positive number");
+        const double px_per_m = camera->fx / median;
         s.radius_px = config.similarity_radius_m * px_per_m;
         s.width_tolerance_px = config.similarity_width_tolerance_m * px_per_m;
     }
