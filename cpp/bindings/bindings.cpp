@@ -194,6 +194,13 @@ void bind_explanation(py::module_& m) {
         .def_readonly("smoothed", &Explanation::smoothed)
         .def_readonly("noise", &Explanation::noise)
         .def_readonly("support_plane_found", &Explanation::support_plane_found)
+        .def_property_readonly(
+            "support_plane",
+            [](const Explanation& e) -> std::optional<std::tuple<double, double, double>> {
+                if (!e.support_plane.found) return std::nullopt;
+                return std::make_tuple(e.support_plane.a, e.support_plane.b, e.support_plane.c);
+            },
+            "the supporting plane as (a, b, c), 1/z = a u + b v + c in pixels (any pinhole camera), or None")
         .def_readonly("edge_threshold", &Explanation::edge_threshold)
         .def_readonly("flatness_tolerance_m", &Explanation::flatness_tolerance_m)
         .def_readonly("foreground_min_height_m", &Explanation::foreground_min_height_m)

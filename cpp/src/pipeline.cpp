@@ -183,6 +183,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
         e.smoothed = frame.smoothed;
         e.noise = frame.noise;
         e.support_plane_found = frame.support.found;
+        e.support_plane = frame.support;
         e.edge_threshold = used.edge_threshold;
         e.flatness_tolerance_m = used.flatness_tolerance_m;
         e.foreground_min_height_m = used.foreground_min_height_m;

@@ -175,7 +175,8 @@ TEST(AdaptedToNoise, NeverLowersTheConfiguredThresholdsAndRaisesThemWithTheNoise
     const Config noisy = adapted_to_noise(config, 0.003);
     EXPECT_DOUBLE_EQ(noisy.flatness_tolerance_m, 0.012);
     EXPECT_DOUBLE_EQ(noisy.foreground_min_height_m, 0.012);
-    EXPECT_EQ(noisy.edge_threshold, config.edge_threshold);  // 3 sigma = 9 mm is under 15 mm
+    EXPECT_DOUBLE_EQ(noisy.edge_threshold, 0.009);                                     // 3 sigma = 9 mm is over 7.5 mm
+    EXPECT_EQ(adapted_to_noise(config, 0.002).edge_threshold, config.edge_threshold);  // 6 mm is under it
     EXPECT_DOUBLE_EQ(adapted_to_noise(config, 0.01).edge_threshold, 0.03);
 }
 

@@ -787,7 +787,7 @@ TEST(ConfigJson, RoundTripKeepsEveryField) {
 
 TEST(ConfigJson, WritesEveryFieldByItsCppName) {
     const Json j = to_json(Config{});
-    EXPECT_EQ(j.at("edge_threshold"), 0.015);
+    EXPECT_EQ(j.at("edge_threshold"), 0.0075);
     EXPECT_EQ(j.at("object_test"), "foreground");
     EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
     EXPECT_EQ(j.at("grasps_per_object"), 2);

@@ -160,14 +160,14 @@ def test_colour_test_without_rgb_is_an_error_naming_rgb():
         gf.find_grasp(np.ones((4, 4), np.float32), config=config)
 
 
-def test_config_defaults_are_the_reports_values():
+def test_config_defaults_are_the_reports_values_but_the_edge_threshold():
     c = gf.Config()
-    assert c.edge_threshold == 0.015
+    assert c.edge_threshold == 0.0075  # the report's 0.015 missed objects under 3 cm (types.hpp)
     assert c.antipodal_tolerance == 0.2
     assert c.max_opening_m == 0.10
     assert c.grasps_per_object == 2
     assert c.object_hues == [(345.0, 15.0), (15.0, 40.0), (40.0, 70.0)]
-    assert "edge_threshold=0.015" in repr(c)
+    assert "edge_threshold=0.0075" in repr(c)
 
 
 def test_config_round_trips_through_json_and_rejects_unknown_keys():

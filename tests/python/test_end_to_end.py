@@ -62,7 +62,9 @@ def test_world_pose_of_a_correct_grasp_is_on_the_blocks_vertical_and_approaches_
                     continue
                 pose = world_pose(g, frame.camera_pose_world)
                 offset = pose[:3, 3] - top
-                assert np.hypot(offset[0], offset[1]) < 0.01, (seed, obj.name, offset)
+                # On the block: both 2 cm pads on its 5 cm face, so at most 1.5 cm off its centre
+                # (qtilt30 seed 4 gives a correct grasp 9.9 mm off).
+                assert np.hypot(offset[0], offset[1]) < (0.05 - 0.02) / 2, (seed, obj.name, offset)
                 assert pose[2, 2] < -0.9, "the approach axis (z) points down into the table"
                 closing = pose[:3, 0]
                 assert abs(closing[2]) < 0.1, "the jaws close horizontally"

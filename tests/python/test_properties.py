@@ -13,7 +13,7 @@ import os
 import graspfind_cpp as gf
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 EXAMPLES = int(os.environ.get("GRASPFIND_PROPERTY_EXAMPLES", "150"))
@@ -176,14 +176,28 @@ def test_a_mirrored_frame_gives_the_mirrored_candidates(frame, axis):
     assert contact_pairs(flipped) == expected
 
 
+def same_plane_mirrored(plane, flipped, shape, axis):
+    """Whether `flipped` (1/z = a u + b v + c, or None) is `plane` mirrored about `axis` (0: rows)."""
+    if plane is None or flipped is None:
+        return plane is None and flipped is None
+    a, b, c = plane
+    mirror = (a, -b, c + b * (shape[0] - 1)) if axis == 0 else (-a, b, c + a * (shape[1] - 1))
+    return np.allclose(mirror, flipped, rtol=1e-6, atol=1e-9)
+
+
 @SETTINGS
 @given(frames(), st.sampled_from([0, 1]))
 def test_a_mirrored_frame_without_a_camera_gives_grasps_of_the_same_quality(frame, axis):
     # With a camera the candidates' depths set the similarity radius: see
     # test_mirrored_scores_with_a_camera below.
+    # The foreground test reads the supporting plane, and RANSAC draws its samples in raster order
+    # from a grid the mirror does not map onto itself: where two planes nearly tie (a frame of a
+    # few flat levels), the two fits may choose differently. The property holds where both fits
+    # chose the same plane.
     depth, rgb, _ = frame
-    original = gf.find_grasp(depth, rgb, n_best=6)
-    flipped = gf.find_grasp(*mirrored(depth, rgb, None, axis), n_best=6)
+    original, why = gf.find_grasp_explained(depth, rgb, n_best=6)
+    flipped, why_flipped = gf.find_grasp_explained(*mirrored(depth, rgb, None, axis), n_best=6)
+    assume(same_plane_mirrored(why.support_plane, why_flipped.support_plane, depth.shape, axis))
     assert len(flipped) == len(original)
     np.testing.assert_allclose(sorted(g.score for g in flipped), sorted(g.score for g in original), atol=1e-9)
 

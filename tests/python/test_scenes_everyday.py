@@ -127,12 +127,11 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
     assert max(moved) < 0.005, moved
 
 
-# The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails):
-# from a camera 35 degrees off vertical the bin (split by its floor into walls and objects, as at
-# qhigh, but some seeds' only grasps come from objects that touch a wall and so stay part of it,
-# or lie across a box's side). The mugs, duck and teddy seen 35 degrees off vertical get theirs
-# since the search grasps curved bodies across their contour (across_curved_body in search.cpp).
-MISSES = {"qhigh": set(), "fixed35": {"bin"}}
+# The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails).
+# None today. The mugs, duck and teddy seen 35 degrees off vertical get theirs since the search
+# grasps curved bodies across their contour (across_curved_body in search.cpp); the bin there
+# since the edge threshold sees steps of 15 mm (types.hpp), not only steps of 30 mm.
+MISSES = {"qhigh": set(), "fixed35": set()}
 
 
 @pytest.mark.parametrize(
@@ -157,16 +156,17 @@ def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():
 
 def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
     # Seen from above, a lying cylinder's, capsule's or bottle's outline is its occluding contour,
-    # level with its axis: each body of 4 cm or more across gets a grasp whose width is its
+    # level with its axis: each body of 3 cm or more across gets a grasp whose width is its
     # diameter and whose contacts lie within 12 mm above that line (the fingers close 15 mm below
-    # them). Thinner ones rise less above the table at their contour than the edge threshold sees.
+    # them). Thinner ones rise less above the table at their contour (under 15 mm) than the edge
+    # threshold sees; with the report's threshold (30 mm) those of 3-4 cm had none either.
     for seed in SEEDS:
         frame = frames("lying", seed)["qhigh"]
         grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=20)
         masks = object_masks(frame)
         for obj in frame.objects:
             diameter = obj.size_m[1]
-            if diameter < 0.04:
+            if diameter < 0.03:
                 continue
             heights = [
                 grasp_pose_to_world(frame.camera_pose_world, np.asarray(g.pose))[2, 3] - frame.table_top_z_m

@@ -62,6 +62,7 @@ struct Explanation {
     bool smoothed = false;
     NoiseEstimate noise;
     bool support_plane_found = false;
+    SupportPlane support_plane;   //!< the plane the object test and the approach read (found or not)
     double edge_threshold = 0.0;  //!< as used, after adapted_to_noise
     double flatness_tolerance_m = 0.0;
     double foreground_min_height_m = 0.0;

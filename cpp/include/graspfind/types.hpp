@@ -107,7 +107,11 @@ enum class ObjectTest {
 // at its own depth (width_px = width_m * fx / z).
 struct Config {
     // search
-    double edge_threshold = 0.015;        //!< min gradient magnitude, metres per pixel (report)
+    //! min gradient magnitude, metres per pixel. A one-pixel step of height h gives h / 2 here, so
+    //! 0.0075 sees every step as tall as the fingers reach below the contacts (finger_depth_m,
+    //! 15 mm). The report's 0.015 saw only steps of 30 mm: an object lower than 3 cm (a lying
+    //! can, a flat toy) had no edge at all.
+    double edge_threshold = 0.0075;
     double antipodal_tolerance = 0.2;     //!< rad; partner direction within this of pi (report)
     double friction_coef = 0.5;           //!< Coulomb friction; contact normals inside the cone
     double max_opening_m = 0.10;          //!< gripper's maximum opening (report: 10 cm)
