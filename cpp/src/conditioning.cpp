@@ -16,7 +16,10 @@ namespace {
 constexpr int kMinNoiseSamples = 50;
 constexpr int kPatchHalfPx = 8;    // a patch spans 17 x 17 pixels,
 constexpr int kPatchStridePx = 2;  // read at every other pixel: 9 x 9 readings
-constexpr int kPatchSpacingPx = 32;
+// About this many patches a frame, spaced evenly: their lower quartile is sigma within a few
+// percent, and a 640 x 480 frame's 280 (32 px apart) cost a fifth of what 1,200 did.
+constexpr double kNoisePatches = 300.0;
+constexpr double kMaxPatchSpacingPx = 32.0;
 
 // The RMS residual of the least-squares plane through a full patch's inverse depths at (r, c),
 // or a negative number where a reading is missing. On the square grid of offsets the normal
@@ -54,13 +57,16 @@ double patch_rms(const DepthView& depth, int r, int c) {
     return std::sqrt(std::max(rss, 0.0) / (n - 3));
 }
 
-// The patch centres along an axis of n pixels: every kPatchSpacingPx from the start, and each
-// one's mirror image n - 1 - p, so a mirrored frame is read at the mirrored patches.
-std::vector<int> patch_centres(int n) {
+// The patch centres along an axis of n pixels, `spacing` apart, laid out from the middle so that
+// the set is its own mirror image (p and n - 1 - p): a mirrored frame is read at the mirrored
+// patches. (Laying them from the start and adding each one's mirror doubled them: 1,200 patches
+// on a 640 x 480 frame, 15% of a clean frame's find_grasp.)
+std::vector<int> patch_centres(int n, double spacing) {
     std::vector<int> centres;
-    for (int p = kPatchHalfPx; p + kPatchHalfPx < n; p += kPatchSpacingPx) {
+    for (double q = (n - 1) / 2.0 - spacing / 2.0; q >= kPatchHalfPx; q -= spacing) {
+        const int p = static_cast<int>(q);  // floor: q >= kPatchHalfPx > 0
         centres.push_back(p);
-        centres.push_back(n - 1 - p);
+        centres.push_back(n - 1 - p);  // n - 1 - p + kPatchHalfPx < n, as p >= kPatchHalfPx
     }
     std::sort(centres.begin(), centres.end());
     centres.erase(std::unique(centres.begin(), centres.end()), centres.end());
@@ -71,7 +77,11 @@ std::vector<int> patch_centres(int n) {
 
 NoiseEstimate estimate_noise(const DepthView& depth) {
     std::vector<double> rms, depths;
-    const std::vector<int> rows = patch_centres(depth.rows), cols = patch_centres(depth.cols);
+    // kNoisePatches over the frame, but never further apart than kMaxPatchSpacingPx (nor nearer
+    // than a patch's half-width: neighbours then share half their readings).
+    const double spacing = std::clamp(std::sqrt(static_cast<double>(depth.rows) * depth.cols / kNoisePatches),
+                                      kPatchHalfPx + 1.0, kMaxPatchSpacingPx);
+    const std::vector<int> rows = patch_centres(depth.rows, spacing), cols = patch_centres(depth.cols, spacing);
     const bool by_rows = depth.rows_contiguous(), floats = depth.type == DepthType::float32;
     for (const int r : rows) {
         for (const int c : cols) {

@@ -113,7 +113,7 @@ TEST(EstimateNoise, RecoversSigmaGrowingWithDepthSquaredOnATiltedTable) {
             }
         }
         const NoiseEstimate noise = estimate_noise(s.depth_view());
-        EXPECT_EQ(noise.samples, 14 * 20);  // a patch every 32 pixels and its mirror image, each way
+        EXPECT_EQ(noise.samples, 14 * 18);  // about 300 patches: every 16 px each way, mirror-symmetric
         EXPECT_NEAR(noise.sigma_1m, sigma_1m, 0.1 * sigma_1m);
         EXPECT_NEAR(noise.reference_m, 1.0 / (1.0 / 0.6 - 0.0018 * 160), 0.01);  // the middle column
     }
