@@ -177,6 +177,7 @@ private:
         const auto n1 = normals_.normal_at(r, c, gradient_.planes().gx(r, c), gradient_.planes().gy(r, c));
         if (!n1) return rejected(&SearchCounts::no_normal);
         if (!normals_.on_near_side(r, c, *n1, z1)) return rejected(&SearchCounts::far_side);
+        if (!on_an_object(r, c, *n1)) return rejected(&SearchCounts::off_object);
         const Limits limits = limits_at(z1, camera_, config_, diagonal_px_);
         const auto agrees = [&](int y, int x) { return normals_.agrees_at_step(y, x, *n1); };
         if (!normals_.on_stable_patch(r, c, *n1, limits.contact_px / 2, agrees)) {
@@ -215,6 +216,18 @@ private:
         const WalkEnd end = walk_until_fall(depth_, w, fell);
         if (end != WalkEnd::fell) return rejected(walk_rejection(end));
         return partner(start, limits, plane, w, fell);
+    }
+
+    // Whether the contact at edge pixel (r, c) lies on an object region (objects.hpp): p1 itself,
+    // or where a sensor blended the step, the pixel blend_px + 1 inward of it. A step whose near
+    // side is the support (a table's far end against the background, seen from a camera 50-70
+    // degrees off vertical) gives no grasp; without this its edge pixels were dropped only at the
+    // midpoint, after a walk of up to the opening each (half of a fixed50 frame's time).
+    bool on_an_object(int r, int c, const ImageNormal& n) const {
+        if (objects_.at(r, c) != 0) return true;
+        if (blend_px_ == 0) return false;
+        const int u = pixel_at(c, -n.u * (blend_px_ + 1)), v = pixel_at(r, -n.v * (blend_px_ + 1));
+        return u >= 0 && v >= 0 && u < cols_ && v < rows_ && objects_.at(v, u) != 0;
     }
 
     // Real sensors blend the two surfaces of a step over a pixel or two (stereo windows, edge

@@ -163,6 +163,23 @@ TEST(FindCandidates, BoxWiderThanTheGripperGivesNoGrasp) {
     EXPECT_FALSE(find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s, 1000.0), Config{}).empty());
 }
 
+// The table ends at column 130 against a far background (3 m): a depth step whose near side is
+// the table itself. Its edge pixels give no grasp and are dropped before any walk, each counted
+// as off any object; the box keeps both its axes.
+TEST(FindCandidates, AStepWhoseNearSideIsTheTableIsOffAnyObjectBeforeTheWalk) {
+    Scene s = one_box();
+    for (int v = 0; v < s.rows; ++v) {
+        for (int u = 130; u < s.cols; ++u) s.depth[static_cast<std::size_t>(v * s.cols + u)] = 3.0f;
+    }
+    Workspace workspace;
+    Explanation why;
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, std::nullopt, Config{}, workspace, &why);
+    expect_both_axes_of_an_upright_box(cands);
+    for (const Candidate& c : cands) EXPECT_TRUE(Scene::inside(s.boxes[0], c.center.x(), c.center.y()));
+    EXPECT_GE(why.search.off_object, s.rows - 2);  // the table's last column, on every interior row
+    EXPECT_EQ(why.search.too_wide + why.search.not_flat + why.search.border, 0);
+}
+
 // A wall 380 pixels long and 12 wide (a bin's side) is as graspable across as a block, but it is
 // a fixture: no candidate on it, each counted as such. A 40-pixel box beside it keeps its own.
 TEST(FindCandidates, NoCandidateOnARegionLargerThanAnObjectCanBe) {
