@@ -29,12 +29,18 @@ def four_point_normal(depth, intrinsics, u, v, reach=2):
     return np.cross(point(u + reach, v) - point(u - reach, v), point(u, v + reach) - point(u, v - reach))
 
 
-@pytest.fixture(scope="module", params=["structured_light", "active_stereo", "inpainted"])
-def noisy(request):
+SENSORS = ("structured_light", "active_stereo", "inpainted")
+
+
+def noisy_frame(name):
     """The UR5's three cubes at qhigh (the table straight below the camera), at twice the noise."""
     spec = scene_spec(0, seed=0)
-    frame = sensor_transform(request.param, 2.0)(render_scene(spec), np.random.default_rng(spec.seed))
-    return request.param, frame
+    return sensor_transform(name, 2.0)(render_scene(spec), np.random.default_rng(spec.seed))
+
+
+@pytest.fixture(scope="module", params=SENSORS)
+def noisy(request):
+    return request.param, noisy_frame(request.param)
 
 
 def test_approaches_are_the_tables_normal_where_four_readings_tilt_by_tens_of_degrees(noisy):
@@ -82,9 +88,5 @@ def test_jaws_open_past_a_ragged_outline_by_at_most_a_second_margin(noisy):
 
 def test_on_these_frames_some_fingers_would_strike_the_outline_at_the_nominal_opening():
     """The frames above exercise the widening: some grasps open past the nominal."""
-    spec = scene_spec(0, seed=0)
-    widened = {}
-    for name in ("structured_light", "active_stereo", "inpainted"):
-        frame = sensor_transform(name, 2.0)(render_scene(spec), np.random.default_rng(spec.seed))
-        widened[name] = sum(e > 0.001 for e in openings_past_nominal(frame, gf.Config()))
+    widened = {name: sum(e > 0.001 for e in openings_past_nominal(noisy_frame(name), gf.Config())) for name in SENSORS}
     assert sum(widened.values()) >= 3, widened
