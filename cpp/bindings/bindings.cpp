@@ -204,6 +204,8 @@ void bind_explanation(py::module_& m) {
         .def_readonly("edge_threshold", &Explanation::edge_threshold)
         .def_readonly("flatness_tolerance_m", &Explanation::flatness_tolerance_m)
         .def_readonly("foreground_min_height_m", &Explanation::foreground_min_height_m)
+        .def_readonly("clearance_margin_m", &Explanation::clearance_margin_m,
+                      "the fingers' margin a side as used: the config's, plus a sensor's blended band")
         .def_readonly("clearance_rejected", &Explanation::clearance_rejected)
         .def_readonly("objects", &Explanation::objects)
         .def_readonly("grasps", &Explanation::grasps)

@@ -201,6 +201,25 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
     return candidates_of(depth, rgb, camera, config, workspace, explanation, frame);
 }
 
+namespace {
+
+// The config the clearance stage tests the fingers with. A sensor blends each depth step over up
+// to blend_px pixels (conditioning.hpp), and the search puts a contact on the first unblended
+// pixel inside them (search.cpp, surface_start): the object's true side may lie that far outside
+// each contact, where the frame shows no obstacle. So the fingers open that much wider before
+// they descend: blend_px pixels' footprint a side, at the frame's median depth. A rendered frame
+// (blend_px 0) keeps the config's margin.
+Config clearance_config(const Config& config, const ConditionedFrame& frame, const std::optional<Camera>& camera) {
+    Config c = config;
+    const int blend_px = blend_px_for(frame.noise);
+    c.clearance_margin_px += blend_px;
+    if (camera && frame.noise.reference_m > 0.0)
+        c.clearance_margin_m += blend_px * frame.noise.reference_m / camera->fx;
+    return c;
+}
+
+}  // namespace
+
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best, Workspace& workspace, Explanation* explanation) {
     check_inputs(depth, rgb, camera, config);  // the one check of a call; n_best is select_best's to check
@@ -210,13 +229,15 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     // Clearance on the depth the search read: on every candidate when it is required (those that
     // fail are dropped before they lend support to others), else on the grasps returned only.
     const std::optional<Eigen::Vector3d> down = camera ? frame.support.normal(*camera) : std::nullopt;
-    const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, config, down) : 0;
+    const Config fingers = clearance_config(config, frame, camera);
+    const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, fingers, down) : 0;
     if (explanation) explanation->clearance_rejected = dropped;
+    if (explanation) explanation->clearance_margin_m = fingers.clearance_margin_m;
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
     if (!config.require_clearance) {
-        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, config, down);
+        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, fingers, down);
         // Those whose fingers fit first, each part in score order: a user takes the first grasp,
         // and one the fingers cannot reach (a pinch from rim to base, a finger on a neighbour) is
         // the worse grasp whatever its support. None is dropped: that is require_clearance's.
@@ -244,8 +265,9 @@ std::string Explanation::summary() const {
     s << "noise: " << noise.sigma_m() * 1000.0 << " mm at " << noise.reference_m << " m (" << noise.sigma_1m * 1000.0
       << " mm at 1 m, z^2 model, from " << noise.samples << " patches)\n";
     s << "thresholds used: edge " << edge_threshold << " m/px, flatness " << flatness_tolerance_m * 1000.0
-      << " mm, foreground " << foreground_min_height_m * 1000.0 << " mm; supporting plane "
-      << (support_plane_found ? "found" : "not found") << "\n";
+      << " mm, foreground " << foreground_min_height_m * 1000.0 << " mm, clearance margin "
+      << clearance_margin_m * 1000.0 << " mm; supporting plane " << (support_plane_found ? "found" : "not found")
+      << "\n";
     s << "edges: " << search.edge_pixels << " pixels\n";
     const std::pair<const char*, long long> rejections[] = {{"far side of the step", search.far_side},
                                                             {"no normal", search.no_normal},

@@ -73,20 +73,33 @@ def test_the_trials_hold_every_grasp_at_twice_a_structured_light_sensors_noise()
     assert [t["reason"] for t in top] == ["held"] * 6
 
 
-def openings_past_nominal(frame, config):
-    """Each of the top 12 grasps' pre-grasp opening past its nominal (width + a margin a side), m."""
-    grasps = gf.find_grasp(frame.depth, None, camera=frame.intrinsics.to_camera(), n_best=12, config=config)
-    return [g.pre_grasp_opening_m - (g.width_m + 2 * config.clearance_margin_m) for g in grasps]
+def openings_past_nominal(frame):
+    """Each of the top 12 grasps' pre-grasp opening past its nominal (width + a margin a side), m,
+    and the margin used: the config's plus the sensor's blended band (Explanation.clearance_margin_m)."""
+    camera = frame.intrinsics.to_camera()
+    grasps, why = gf.find_grasp_explained(frame.depth, None, camera=camera, n_best=12)
+    margin = why.clearance_margin_m
+    return [g.pre_grasp_opening_m - (g.width_m + 2 * margin) for g in grasps], margin
 
 
 def test_jaws_open_past_a_ragged_outline_by_at_most_a_second_margin(noisy):
     name, frame = noisy
-    config = gf.Config()
-    extra = openings_past_nominal(frame, config)
-    assert min(extra) > -1e-9 and max(extra) < 2 * config.clearance_margin_m + 1e-9, (name, extra)
+    extra, margin = openings_past_nominal(frame)
+    assert min(extra) > -1e-9 and max(extra) < 2 * margin + 1e-9, (name, extra)
+
+
+def test_a_sensors_margin_adds_its_blended_band_at_the_median_depth(noisy):
+    """Contacts sit on the first unblended pixel, up to 2 px inside the object's true side."""
+    name, frame = noisy
+    _, why = gf.find_grasp_explained(frame.depth, None, camera=frame.intrinsics.to_camera())
+    band = 2 * why.noise.reference_m / frame.intrinsics.fx
+    assert why.clearance_margin_m == pytest.approx(gf.Config().clearance_margin_m + band), name
+    clean = render_scene(scene_spec(0, seed=0))
+    _, clean_why = gf.find_grasp_explained(clean.depth, None, camera=clean.intrinsics.to_camera())
+    assert clean_why.clearance_margin_m == gf.Config().clearance_margin_m
 
 
 def test_on_these_frames_some_fingers_would_strike_the_outline_at_the_nominal_opening():
     """The frames above exercise the widening: some grasps open past the nominal."""
-    widened = {name: sum(e > 0.001 for e in openings_past_nominal(noisy_frame(name), gf.Config())) for name in SENSORS}
+    widened = {name: sum(e > 0.001 for e in openings_past_nominal(noisy_frame(name))[0]) for name in SENSORS}
     assert sum(widened.values()) >= 3, widened

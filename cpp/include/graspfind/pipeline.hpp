@@ -66,6 +66,7 @@ struct Explanation {
     double edge_threshold = 0.0;  //!< as used, after adapted_to_noise
     double flatness_tolerance_m = 0.0;
     double foreground_min_height_m = 0.0;
+    double clearance_margin_m = 0.0;  //!< as used: the config's, plus a sensor's blended band (find_grasp)
     SearchCounts search;
     int clearance_rejected = 0;  //!< candidates whose fingers would not fit (when require_clearance)
     int objects = 0;             //!< distinct objects among the candidates
