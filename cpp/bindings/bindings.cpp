@@ -193,7 +193,7 @@ void bind_explanation(py::module_& m) {
         .def_readonly("filled_pixels", &Explanation::filled_pixels)
         .def_readonly("smoothed", &Explanation::smoothed)
         .def_readonly("noise", &Explanation::noise)
-        .def_readonly("support_plane_found", &Explanation::support_plane_found)
+        .def_property_readonly("support_plane_found", &Explanation::support_plane_found)
         .def_property_readonly(
             "support_plane",
             [](const Explanation& e) -> std::optional<std::tuple<double, double, double>> {

@@ -126,7 +126,7 @@ json explanation_json(const graspfind::Explanation& e) {
               {"sigma_m", e.noise.sigma_m()},
               {"reference_m", e.noise.reference_m},
               {"samples", e.noise.samples}}},
-            {"support_plane_found", e.support_plane_found},
+            {"support_plane_found", e.support_plane_found()},
             {"thresholds",
              {{"edge_threshold", e.edge_threshold},
               {"flatness_tolerance_m", e.flatness_tolerance_m},

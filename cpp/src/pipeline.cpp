@@ -182,7 +182,6 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
         e.filled_pixels = frame.filled_pixels;
         e.smoothed = frame.smoothed;
         e.noise = frame.noise;
-        e.support_plane_found = frame.support.found;
         e.support_plane = frame.support;
         e.edge_threshold = used.edge_threshold;
         e.flatness_tolerance_m = used.flatness_tolerance_m;
@@ -231,8 +230,10 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     const std::optional<Eigen::Vector3d> down = camera ? frame.support.normal(*camera) : std::nullopt;
     const Config fingers = clearance_config(config, frame, camera);
     const int dropped = config.require_clearance ? drop_blocked(candidates, frame.depth, camera, fingers, down) : 0;
-    if (explanation) explanation->clearance_rejected = dropped;
-    if (explanation) explanation->clearance_margin_m = fingers.clearance_margin_m;
+    if (explanation) {
+        explanation->clearance_rejected = dropped;
+        explanation->clearance_margin_m = fingers.clearance_margin_m;
+    }
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
     std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
@@ -266,7 +267,7 @@ std::string Explanation::summary() const {
       << " mm at 1 m, z^2 model, from " << noise.samples << " patches)\n";
     s << "thresholds used: edge " << edge_threshold << " m/px, flatness " << flatness_tolerance_m * 1000.0
       << " mm, foreground " << foreground_min_height_m * 1000.0 << " mm, clearance margin "
-      << clearance_margin_m * 1000.0 << " mm; supporting plane " << (support_plane_found ? "found" : "not found")
+      << clearance_margin_m * 1000.0 << " mm; supporting plane " << (support_plane_found() ? "found" : "not found")
       << "\n";
     s << "edges: " << search.edge_pixels << " pixels\n";
     const std::pair<const char*, long long> rejections[] = {{"far side of the step", search.far_side},

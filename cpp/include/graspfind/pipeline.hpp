@@ -61,8 +61,8 @@ struct Explanation {
     int filled_pixels = 0;
     bool smoothed = false;
     NoiseEstimate noise;
-    bool support_plane_found = false;
-    SupportPlane support_plane;   //!< the plane the object test and the approach read (found or not)
+    SupportPlane support_plane;  //!< the plane the object test and the approach read (found or not)
+    bool support_plane_found() const { return support_plane.found; }
     double edge_threshold = 0.0;  //!< as used, after adapted_to_noise
     double flatness_tolerance_m = 0.0;
     double foreground_min_height_m = 0.0;
