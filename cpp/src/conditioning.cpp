@@ -110,12 +110,13 @@ namespace {
 
 // fill_holes' planes, rows x cols in C order: the copy, and for each pixel 0 where it has a reading,
 // else the length of the shortest bounded run of holes through it so far (INT_MAX: none yet).
+// The run plane is written only in the rows with a hole: the passes after the copy read only
+// those (a sensor's frame has holes on a few percent of its pixels, mostly beside its edges, and
+// often in a fifth of its rows).
 struct HolePlanes {
     std::vector<float>& out;
     std::vector<int>& run;
     int rows, cols;
-    // The rows and columns with a hole: the passes after the copy read only those (a sensor's
-    // frame has holes on a few percent of its pixels, mostly beside its edges).
     std::vector<unsigned char> row_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(rows), 0);
     std::vector<unsigned char> column_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(cols), 0);
 
@@ -140,30 +141,37 @@ struct HolePlanes {
 int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
     int holes = 0;
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
-    unsigned char* column_has_hole = p.column_has_hole.data();
     for (int r = 0; r < p.rows; ++r) {
         const float* row = float_rows ? depth.row<float>(r) : nullptr;
         float* o = p.out.data() + p.index(r, 0);
-        int* n = p.run.data() + p.index(r, 0);
         int row_holes = 0;
         // Without a branch on the reading (holes come at random), and in float where the rows are
         // float arrays (has_reading) so that the compiler vectorises it.
-        const auto mark = [&](int c, float z, int hole) {
-            o[c] = hole ? 0.0f : z;
-            n[c] = hole ? INT_MAX : 0;
-            row_holes += hole;
-            column_has_hole[c] |= static_cast<unsigned char>(hole);
-        };
         if (float_rows) {
-            for (int c = 0; c < p.cols; ++c) mark(c, row[c], 1 - has_reading(row[c]));
+            for (int c = 0; c < p.cols; ++c) {
+                const int hole = 1 - has_reading(row[c]);
+                o[c] = hole ? 0.0f : row[c];
+                row_holes += hole;
+            }
         } else {
             for (int c = 0; c < p.cols; ++c) {
                 const double z = depth.at(r, c);
-                mark(c, static_cast<float>(z), valid_depth(z) ? 0 : 1);
+                const int hole = valid_depth(z) ? 0 : 1;
+                o[c] = hole ? 0.0f : static_cast<float>(z);
+                row_holes += hole;
             }
         }
-        p.row_has_hole[static_cast<std::size_t>(r)] = row_holes > 0 ? 1 : 0;
+        if (row_holes == 0) continue;
+        p.row_has_hole[static_cast<std::size_t>(r)] = 1;
         holes += row_holes;
+        // A hole's copy is 0 and a reading's never is (has_reading, valid_depth: above 0).
+        int* n = p.run.data() + p.index(r, 0);
+        unsigned char* column_has_hole = p.column_has_hole.data();
+        for (int c = 0; c < p.cols; ++c) {
+            const int hole = o[c] > 0.0f ? 0 : 1;
+            n[c] = hole ? INT_MAX : 0;
+            column_has_hole[c] |= static_cast<unsigned char>(hole);
+        }
     }
     return holes;
 }
@@ -193,44 +201,56 @@ void fill_row_runs(HolePlanes& p) {
     }
 }
 
-// The columns in blocks of 16 read row by row (a cache line a row, not a line a pixel), each
-// column's open run kept: its first row, -1 where none is open, -2 before its first reading.
+// The columns swept row by row, in memory order, each column's open run kept: its first row, -1
+// where none is open, -2 before its first reading. Only the columns with a hole are read, in
+// chunks of 8 (the others are all readings and change nothing), and in a row without a hole only
+// the open runs are closed.
 void fill_column_runs(HolePlanes& p) {
-    constexpr int kBlock = 16;
-    for (int c0 = 0; c0 < p.cols; c0 += kBlock) {
-        const int width = std::min(kBlock, p.cols - c0);
-        const auto block = p.column_has_hole.begin() + c0;
-        if (std::none_of(block, block + width, [](unsigned char h) { return h != 0; })) continue;
-        int start[kBlock];
-        std::fill(start, start + kBlock, -2);
-        for (int r = 0; r < p.rows; ++r) {
-            for (int k = 0; k < width; ++k) {
-                const int c = c0 + k;
-                if (p.run[p.index(r, c)] != 0) {
-                    if (start[k] == -1) start[k] = r;
-                    continue;
-                }
-                if (start[k] >= 0)
-                    p.fill_run(p.index(start[k], c), static_cast<std::size_t>(p.cols), r - start[k],
-                               p.out[p.index(start[k] - 1, c)], p.out[p.index(r, c)]);
-                start[k] = -1;
-            }
-        }
+    constexpr int kChunk = 8;
+    std::vector<int> chunks;  // the first column of each chunk with a hole
+    for (int c0 = 0; c0 < p.cols; c0 += kChunk) {
+        const auto first = p.column_has_hole.begin() + c0;
+        if (std::any_of(first, first + std::min(kChunk, p.cols - c0), [](unsigned char h) { return h != 0; }))
+            chunks.push_back(c0);
     }
-}
-
-// Each pixel that has a reading, is away from the edges (keep is 0) and has readings in its
-// window takes their mean (sum / count). Arithmetic, not a branch, and restrict pointers, so that
-// the divisions vectorise: w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z
-// is then exactly one of the two (both finite: count < 1 only where no mean is taken).
-void blend_row(float* __restrict row, const float* __restrict sum, const std::uint16_t* __restrict count,
-               const std::uint8_t* __restrict keep, int cols) {
-    for (int c = 0; c < cols; ++c) {
-        // Copies: std::max of an array's element is a branch.
-        const float z = row[c], n = static_cast<float>(count[c]);
-        const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
-        const float mean = sum[c] / std::max(n, 1.0f);
-        row[c] = w * mean + (1.0f - w) * z;
+    std::vector<int> start(static_cast<std::size_t>(p.cols), -2);
+    bool settled = false;  // whether every start is -1
+    // Pixel (r, c): a hole opens a run where none is open, a reading closes (fills) the open one.
+    const auto step = [&](int r, int c, bool hole) {
+        int& first = start[static_cast<std::size_t>(c)];
+        if (hole) {
+            if (first == -1) first = r;
+            return;
+        }
+        if (first >= 0) {
+            p.fill_run(p.index(first, c), static_cast<std::size_t>(p.cols), r - first, p.out[p.index(first - 1, c)],
+                       p.out[p.index(r, c)]);
+        }
+        first = -1;
+    };
+    for (int r = 0; r < p.rows; ++r) {
+        const bool has_hole = p.row_has_hole[static_cast<std::size_t>(r)] != 0;
+        if (!has_hole && settled) continue;
+        const int* run = p.run.data() + p.index(r, 0);
+        for (const int c0 : chunks) {
+            const int width = std::min(kChunk, p.cols - c0);
+            if (!has_hole) {
+                for (int c = c0; c < c0 + width; ++c) step(r, c, false);
+                continue;
+            }
+            // A chunk that changes nothing (a reading where no run is open, a hole where one is
+            // or none can be yet) is skipped: most are, and the test is arithmetic on 8 that
+            // the compiler vectorises.
+            if (width == kChunk) {
+                const int* s = start.data() + c0;
+                int changes = 0;
+                for (int j = 0; j < kChunk; ++j)
+                    changes |= static_cast<int>(run[c0 + j] == 0) ^ static_cast<int>(s[j] == -1);
+                if (!changes) continue;
+            }
+            for (int c = c0; c < c0 + width; ++c) step(r, c, run[c] != 0);
+        }
+        settled = !has_hole;
     }
 }
 
@@ -253,29 +273,93 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
     return {holes, filled};
 }
 
+namespace {
+
+// A row's window means blended in: each pixel that has a reading, is away from the edges (keep
+// is 0) and has readings in its window takes their mean. `sum` and `count` are the row's
+// exclusive prefix sums over its padded column sums, so a window's are two differences (unsigned:
+// a prefix may wrap, a difference of two is exact). Arithmetic, not a branch, and restrict
+// pointers, so that the loop vectorises: w is 1 where the pixel takes the mean, else 0, and
+// w * mean + (1 - w) * z is then exactly one of the two (both finite: n >= 1 where a mean is taken).
+void blend_row(float* __restrict row, const std::uint32_t* __restrict sum, const std::uint32_t* __restrict count,
+               const std::uint8_t* __restrict keep, int cols, int side) {
+    const auto unit = static_cast<float>(kWindowSumUnitM);
+    for (int c = 0; c < cols; ++c) {
+        const auto s = static_cast<float>(static_cast<std::int32_t>(sum[c + side] - sum[c]));
+        const auto n = static_cast<float>(static_cast<std::int32_t>(count[c + side] - count[c]));
+        const float z = row[c];
+        const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
+        const float mean = s * unit / std::max(n, 1.0f);
+        row[c] = w * mean + (1.0f - w) * z;
+    }
+}
+
+}  // namespace
+
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch) {
-    // cv::Mat headers over the caller's buffer: OpenCV's box filter and dilation are the fast
-    // separable passes; only the blend is written here. The scratch planes keep their buffers.
-    cv::Mat1f z(rows, cols, depth.data());
-    scratch.valid.create(rows, cols);
-    for (int r = 0; r < rows; ++r) {
-        const float* row = z.ptr<float>(r);
-        std::uint8_t* v = scratch.valid.ptr<std::uint8_t>(r);
-        for (int c = 0; c < cols; ++c) v[c] = row[c] > 0.0f ? 1 : 0;
-    }
+    const auto plane = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+    const int side = 2 * radius + 1;
+    // The band beside the edges: OpenCV's dilation is the fast separable pass.
     scratch.near_edge.create(rows, cols);
     scratch.near_edge.setTo(0);
     for (const int e : edges) scratch.near_edge(e / cols, e % cols) = 255;
-    const int side = 2 * radius + 1;
     cv::dilate(scratch.near_edge, scratch.near_edge, cv::getStructuringElement(cv::MORPH_RECT, {side, side}));
-    cv::boxFilter(z, scratch.sum, CV_32F, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
-    // The readings a window counts, in integers: exact, and OpenCV's 8-bit box filter is some
-    // twice as fast as its float one (the float sum is the smoothing's costliest pass).
-    cv::boxFilter(scratch.valid, scratch.count, CV_16U, {side, side}, {-1, -1}, false, cv::BORDER_REPLICATE);
+    // The window sums by hand, not cv::boxFilter: OpenCV sums a float plane through double row
+    // sums, and its box filters of the readings and of their count were four fifths of a noisy
+    // frame's smoothing. Here the readings are whole units of kWindowSumUnitM, so that a window's
+    // sum can run (add the row entering, take the one leaving) exactly, with no float drift; held
+    // so that side^2 of them fit an int32 (no camera reads that far). Rounded by adding a half in
+    // float (readings are never negative), so that the conversion vectorises.
+    const auto most = static_cast<float>(INT32_MAX / (side * side));
+    const auto per_metre = static_cast<float>(1.0 / kWindowSumUnitM);
+    scratch.units.resize(plane);
+    std::int32_t* __restrict units = scratch.units.data();
+    const float* __restrict z = depth.data();
+    for (std::size_t i = 0; i < plane; ++i)
+        units[i] = static_cast<std::int32_t>(std::min(z[i] * per_metre + 0.5f, most));
+    // The column sums of the window's rows, clamped to the frame (the border replicated, as
+    // BORDER_REPLICATE does), padded by `radius` either side with the end columns' sums.
+    const std::size_t padded = static_cast<std::size_t>(cols + 2 * radius);
+    scratch.column_sum.assign(padded, 0);
+    scratch.column_count.assign(padded, 0);
+    scratch.prefix_sum.resize(padded + 1);
+    scratch.prefix_count.resize(padded + 1);
+    std::int32_t* __restrict column_sum = scratch.column_sum.data() + radius;
+    std::int32_t* __restrict column_count = scratch.column_count.data() + radius;
+    const auto add_row = [&](int r, std::int32_t sign) {
+        const std::int32_t* __restrict row =
+            units + static_cast<std::size_t>(std::clamp(r, 0, rows - 1)) * static_cast<std::size_t>(cols);
+        for (int c = 0; c < cols; ++c) {
+            column_sum[c] += sign * row[c];  // a hole is 0 and adds nothing
+            column_count[c] += sign * static_cast<std::int32_t>(row[c] > 0);
+        }
+    };
+    for (int k = -radius; k <= radius; ++k) add_row(k, 1);
     for (int r = 0; r < rows; ++r) {
-        blend_row(z.ptr<float>(r), scratch.sum.ptr<float>(r), scratch.count.ptr<std::uint16_t>(r),
-                  scratch.near_edge.ptr<std::uint8_t>(r), cols);
+        if (r > 0) {
+            add_row(r + radius, 1);
+            add_row(r - radius - 1, -1);
+        }
+        for (int k = 1; k <= radius; ++k) {
+            column_sum[-k] = column_sum[0];
+            column_count[-k] = column_count[0];
+            column_sum[cols - 1 + k] = column_sum[cols - 1];
+            column_count[cols - 1 + k] = column_count[cols - 1];
+        }
+        std::uint32_t s = 0, n = 0;
+        for (std::size_t c = 0; c < padded; ++c) {
+            scratch.prefix_sum[c] = s;
+            scratch.prefix_count[c] = n;
+            s += static_cast<std::uint32_t>(scratch.column_sum[c]);
+            n += static_cast<std::uint32_t>(scratch.column_count[c]);
+        }
+        scratch.prefix_sum[padded] = s;
+        scratch.prefix_count[padded] = n;
+        // In place: the sums read `units`, never the smoothed rows.
+        blend_row(depth.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols),
+                  scratch.prefix_sum.data(), scratch.prefix_count.data(), scratch.near_edge.ptr<std::uint8_t>(r), cols,
+                  side);
     }
 }
 

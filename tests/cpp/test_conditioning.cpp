@@ -8,10 +8,13 @@
 #include "scenes.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <tuple>
 
 using namespace graspfind;
 using graspfind::test::Box;
@@ -139,6 +142,41 @@ TEST(EstimateNoise, IsNoneOnAFrameWithoutEnoughReadingsAndTinyOnARenderedOne) {
     const NoiseEstimate clean = estimate_noise(s.depth_view());
     EXPECT_GE(clean.samples, 50);
     EXPECT_LT(clean.sigma_m(), 1e-6);
+}
+
+TEST(SmoothAwayFromEdges, TakesTheMeanOfTheWindowsReadingsAsOpenCvsBoxFiltersGiveIt) {
+    // The reference: cv::boxFilter, unnormalised and the border replicated, of the readings over
+    // that of a 0/1 plane of them; within the radius of an edge pixel, and on a hole, the depth.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> depth(0.3f, 1.2f);
+    std::bernoulli_distribution hole(0.1), edge(0.01);
+    for (const auto& [rows, cols, radius] : {std::tuple{37, 53, 3}, std::tuple{5, 4, 3}, std::tuple{64, 1, 2}}) {
+        cv::Mat1f z(rows, cols);
+        for (float& v : z) v = hole(rng) ? 0.0f : depth(rng);
+        std::vector<int> edges;
+        for (int i = 0; i < rows * cols; ++i) {
+            if (edge(rng)) edges.push_back(i);
+        }
+        cv::Mat1f sum, count, readings;
+        cv::Mat1b(z > 0.0f).convertTo(readings, CV_32F, 1.0 / 255.0);
+        const cv::Size side{2 * radius + 1, 2 * radius + 1};
+        cv::boxFilter(z, sum, CV_32F, side, {-1, -1}, false, cv::BORDER_REPLICATE);
+        cv::boxFilter(readings, count, CV_32F, side, {-1, -1}, false, cv::BORDER_REPLICATE);
+        std::vector<float> smoothed(z.begin(), z.end());
+        SmoothingScratch scratch;
+        smooth_away_from_edges(smoothed, rows, cols, edges, radius, scratch);
+        for (int r = 0; r < rows; ++r) {
+            for (int c = 0; c < cols; ++c) {
+                const bool near_edge = std::any_of(edges.begin(), edges.end(), [&](int e) {
+                    return std::abs(e / cols - r) <= radius && std::abs(e % cols - c) <= radius;
+                });
+                const float expected = (near_edge || z(r, c) == 0.0f) ? z(r, c) : sum(r, c) / count(r, c);
+                // Within the rounding of the readings to kWindowSumUnitM and of the float sums.
+                EXPECT_NEAR(smoothed[static_cast<std::size_t>(r * cols + c)], expected, kWindowSumUnitM / 2 + 1e-6)
+                    << rows << "x" << cols << " at " << r << ", " << c;
+            }
+        }
+    }
 }
 
 TEST(SmoothAwayFromEdges, LowersTheNoiseOfFlatFacesAndKeepsTheStep) {

@@ -35,9 +35,10 @@ def test_a_find_grasp_call_grows_the_process_by_at_most_the_stated_bytes_a_pixel
     assert report["grasps"] > 0, report  # the frame was searched, not refused
     assert growth <= bound, (growth / peak.MIB, bound / peak.MIB)
     if size == "4K" and sensor == peak.NOISY:
-        # Holes and noise: the frame needs the conditioned copy and the smoothing planes (25 of the
-        # 33 bytes a pixel the bound counts), so a measurement that missed the call would fail here.
-        assert growth > 20 * report["pixels"], growth / report["pixels"]
+        # Holes and noise: the frame needs the conditioned copy, the smoothing's two planes and the
+        # object regions' state plane (13 of the 25 bytes a pixel the bound counts, each touched
+        # whole), so a measurement that missed the call would fail here.
+        assert growth > 12 * report["pixels"], growth / report["pixels"]
 
 
 @pytest.fixture(scope="module")

@@ -27,6 +27,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <vector>
 
 namespace graspfind {
@@ -57,14 +58,17 @@ struct FilledHoles {
 FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run);
 
 // Averages each valid pixel of `depth` (float32, C order, rows x cols, no reading: 0) over the
-// valid pixels of its (2 radius + 1)^2 window, except within `radius` of an edge pixel (`edges`,
-// linear indices), where a window would mix two surfaces: there the depth stays as measured.
-// Flat faces lose noise by the window's side; steps keep their place and height.
-// `scratch` keeps the planes it needs across frames (a kept one allocates nothing after the first).
+// valid pixels of its (2 radius + 1)^2 window (the border replicated), except within `radius` of an edge pixel
+// (`edges`, linear indices), where a window would mix two surfaces: there the depth stays as measured. Flat faces lose
+// noise by the window's side; steps keep their place and height. `scratch` keeps the planes it needs across frames (a
+// kept one allocates nothing after the first). The window means are of the readings in whole units of this (10 um: a
+// mean within 5 um of the float one), summed in integers (smooth_away_from_edges says why).
+constexpr double kWindowSumUnitM = 1e-5;
 struct SmoothingScratch {
-    cv::Mat1f sum;
-    cv::Mat1b valid, near_edge;
-    cv::Mat_<std::uint16_t> count;
+    cv::Mat1b near_edge;
+    std::vector<std::int32_t> units;                     // the readings, in kWindowSumUnitM
+    std::vector<std::int32_t> column_sum, column_count;  // one row's window columns, padded
+    std::vector<std::uint32_t> prefix_sum, prefix_count;
 };
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch);
