@@ -14,7 +14,6 @@
 #include <cmath>
 #include <limits>
 #include <random>
-#include <tuple>
 
 using namespace graspfind;
 using graspfind::test::Box;
@@ -150,7 +149,11 @@ TEST(SmoothAwayFromEdges, TakesTheMeanOfTheWindowsReadingsAsOpenCvsBoxFiltersGiv
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> depth(0.3f, 1.2f);
     std::bernoulli_distribution hole(0.1), edge(0.01);
-    for (const auto& [rows, cols, radius] : {std::tuple{37, 53, 3}, std::tuple{5, 4, 3}, std::tuple{64, 1, 2}}) {
+    struct Case {
+        int rows, cols, radius;
+    };
+    for (const Case& frame : {Case{37, 53, 3}, Case{5, 4, 3}, Case{64, 1, 2}}) {
+        const int rows = frame.rows, cols = frame.cols, radius = frame.radius;  // a lambda reads them
         cv::Mat1f z(rows, cols);
         for (float& v : z) v = hole(rng) ? 0.0f : depth(rng);
         std::vector<int> edges;
