@@ -1,6 +1,7 @@
 #include "graspfind/conditioning.hpp"
 
 #include "graspfind/depth.hpp"
+#include "graspfind/gradient.hpp"
 #include "statistics.hpp"
 
 #include <opencv2/imgproc.hpp>
@@ -366,7 +367,7 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
 Config adapted_to_noise(const Config& config, double sigma_m) {
     Config adapted = config;
     if (!(sigma_m > 0.0)) return adapted;
-    adapted.edge_threshold = std::max(config.edge_threshold, 3.0 * sigma_m);
+    adapted.edge_threshold = std::max(config.edge_threshold, kEdgeNoiseSigmas * sigma_m);
     adapted.flatness_tolerance_m = std::max(config.flatness_tolerance_m, 4.0 * sigma_m);
     adapted.foreground_min_height_m = std::max(config.foreground_min_height_m, 4.0 * sigma_m);
     return adapted;

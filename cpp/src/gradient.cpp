@@ -307,8 +307,9 @@ double step_part(const DepthView& depth, int r, int c, int dr, int dc, double d)
 
 }  // namespace
 
-void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges) {
+void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges, double noise_sigma_1m) {
     const double t = threshold;
+    const double sigmas = kEdgeNoiseSigmas * noise_sigma_1m;
     edges.erase(std::remove_if(edges.begin(), edges.end(),
                                [&](int e) {
                                    const int r = e / depth.cols, c = e % depth.cols;
@@ -317,7 +318,9 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                                    if (std::isnan(dx) || std::isnan(dy)) return false;  // not find_edges'
                                    const double x = step_part(depth, r, c, 0, 1, dx);
                                    const double y = step_part(depth, r, c, 1, 0, dy);
-                                   return x * x + y * y < t * t;
+                                   const double z = depth.at(r, c);
+                                   const double floor = std::max(t, sigmas * z * z);
+                                   return x * x + y * y < floor * floor;
                                }),
                 edges.end());
 }

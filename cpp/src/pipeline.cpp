@@ -142,7 +142,10 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
     frame.filled_pixels = holes.filled;
     const DepthView conditioned = view_of(workspace.conditioned, depth.rows, depth.cols);
     if (smooth) {
+        // Only steps are kept sharp: a slope's window mean is the slope itself, and what the
+        // noise alone made an edge is what the smoothing is for.
         find_edges(conditioned, static_cast<float>(frame.config.edge_threshold), workspace.edges);
+        keep_steps(conditioned, static_cast<float>(frame.config.edge_threshold), workspace.edges, frame.noise.sigma_1m);
         smooth_away_from_edges(workspace.conditioned, depth.rows, depth.cols, workspace.edges, kSmoothingRadiusPx,
                                workspace.smoothing);
         frame.smoothed = true;
@@ -166,7 +169,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
     find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
-    keep_steps(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
+    keep_steps(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges, frame.noise.sigma_1m);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support, camera);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).

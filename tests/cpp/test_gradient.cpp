@@ -321,6 +321,44 @@ TEST(KeepSteps, AGrazingPlaneHasNoStepWhereverItsGradientPassesTheThreshold) {
     EXPECT_TRUE(steps_of(s).empty());
 }
 
+TEST(KeepSteps, OnASensorsFrameDropsWhatTheNoiseAtItsOwnDepthExplainsAndKeepsTheBoxsSteps) {
+    // A table receding from 0.6 m to 1.2 m with a 5 cm box near its top, under axial noise of
+    // 4 mm at 1 m (z^2): 1.4 mm at the top, 5.8 mm at the bottom, where a 7.5 mm/px threshold set
+    // for the top passes the noise's own gradients.
+    test::Scene s;
+    s.tilt_dv = 0.005;
+    s.boxes.push_back({80.0, 30.0, 40.0, 30.0, 0.0, 0.05});
+    s.render();
+    const double sigma_1m = 0.004;
+    std::mt19937 rng(3);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    for (float& z : s.depth) z = static_cast<float>(z + sigma_1m * z * z * unit(rng));
+    const auto away_from_the_box = [&](const std::vector<int>& edges) {
+        return std::count_if(edges.begin(), edges.end(), [&](int e) {
+            const int u = e % s.cols, v = e / s.cols;
+            return std::abs(u - 80) > 22 || std::abs(v - 30) > 17;
+        });
+    };
+    const float threshold = 0.0075f;
+    std::vector<int> plain, floored;
+    find_edges(s.depth_view(), threshold, plain);
+    floored = plain;
+    keep_steps(s.depth_view(), threshold, plain);
+    keep_steps(s.depth_view(), threshold, floored, sigma_1m);
+    // What the floor is for: some 960 of the table's 19,000 pixels. With it a few dozen stay, the
+    // tail past 3 sigma of a step part that also carries the noise of the slope it subtracts.
+    EXPECT_GT(away_from_the_box(plain), 500);
+    EXPECT_LT(away_from_the_box(floored), away_from_the_box(plain) / 20);
+    // The box's left and right sides (v 16..44) keep a step on every row.
+    for (int v = 16; v <= 44; ++v) {
+        for (const int side : {60, 100}) {
+            const bool kept = std::any_of(floored.begin(), floored.end(),
+                                          [&](int e) { return e / s.cols == v && std::abs(e % s.cols - side) <= 1; });
+            EXPECT_TRUE(kept) << "row " << v << " side " << side;
+        }
+    }
+}
+
 TEST(KeepSteps, ABoxOnAGrazingPlaneKeepsItsStepsOnBothSides) {
     test::Scene s;
     s.tilt_dv = 0.02;

@@ -52,7 +52,12 @@ constexpr int kSlopeOffsetPx = 5;
 // that can be read (off the image or beside a missing reading one cannot: the other decides, and
 // with neither the edge stays), one pointing the other way counting 0. So a step between two
 // slopes, or between a slope and a flat face, or beside a hole, stays; a plane does not.
-void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges);
+// On a sensor's frame the step must also exceed kEdgeNoiseSigmas times the noise at the pixel's
+// own depth, noise_sigma_1m * z^2 (NoiseEstimate's model): the frame's threshold holds its noise
+// at the median depth, and a table receding to twice that depth has four times the noise there,
+// whose single-pixel gradients then pass a threshold set for the middle of the frame.
+constexpr double kEdgeNoiseSigmas = 3.0;
+void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges, double noise_sigma_1m = 0.0);
 
 // depth_gradient's gx and gy computed only where they are read: in tiles of kTileRows x
 // kTileCols pixels, each the first time a window touching it is required, with depth_gradient's
