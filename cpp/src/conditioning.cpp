@@ -120,6 +120,7 @@ struct HolePlanes {
     int rows, cols;
     std::vector<unsigned char> row_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(rows), 0);
     std::vector<unsigned char> column_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(cols), 0);
+    int filled = 0;  // the holes filled
 
     std::size_t index(int r, int c) const {
         return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
@@ -131,6 +132,7 @@ struct HolePlanes {
         for (int j = 0; j < length; ++j) {
             const std::size_t at = first + static_cast<std::size_t>(j) * step;
             if (length < run[at]) {
+                filled += run[at] == INT_MAX ? 1 : 0;  // its first fill
                 run[at] = length;
                 out[at] = far;
             }
@@ -265,13 +267,7 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
     if (holes == 0) return {};
     fill_row_runs(planes);
     fill_column_runs(planes);
-    int filled = 0;
-    for (int r = 0; r < depth.rows; ++r) {
-        if (!planes.row_has_hole[static_cast<std::size_t>(r)]) continue;
-        const int* length = run.data() + planes.index(r, 0);
-        for (int c = 0; c < depth.cols; ++c) filled += (length[c] != 0 && length[c] != INT_MAX) ? 1 : 0;
-    }
-    return {holes, filled};
+    return {holes, planes.filled};
 }
 
 namespace {
@@ -279,15 +275,18 @@ namespace {
 // A row's window means blended in: each pixel that has a reading, is away from the edges (keep
 // is 0) and has readings in its window takes their mean. `sum` and `count` are the row's
 // exclusive prefix sums over its padded column sums, so a window's are two differences (unsigned:
-// a prefix may wrap, a difference of two is exact). Arithmetic, not a branch, and restrict
-// pointers, so that the loop vectorises: w is 1 where the pixel takes the mean, else 0, and
-// w * mean + (1 - w) * z is then exactly one of the two (both finite: n >= 1 where a mean is taken).
+// a prefix may wrap, a difference of two is exact); with `full_windows` every window has side^2
+// readings and `count` is not read. Arithmetic, not a branch, and restrict pointers, so that the
+// loop vectorises: w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z is
+// then exactly one of the two (both finite: n >= 1 where a mean is taken).
+template <bool full_windows>
 void blend_row(float* __restrict row, const std::uint32_t* __restrict sum, const std::uint32_t* __restrict count,
                const std::uint8_t* __restrict keep, int cols, int side) {
     const auto unit = static_cast<float>(kWindowSumUnitM);
     for (int c = 0; c < cols; ++c) {
         const auto s = static_cast<float>(static_cast<std::int32_t>(sum[c + side] - sum[c]));
-        const auto n = static_cast<float>(static_cast<std::int32_t>(count[c + side] - count[c]));
+        const auto n = full_windows ? static_cast<float>(side * side)
+                                    : static_cast<float>(static_cast<std::int32_t>(count[c + side] - count[c]));
         const float z = row[c];
         const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
         const float mean = s * unit / std::max(n, 1.0f);
@@ -317,8 +316,23 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     scratch.units.resize(plane);
     std::int32_t* __restrict units = scratch.units.data();
     const float* __restrict z = depth.data();
-    for (std::size_t i = 0; i < plane; ++i)
-        units[i] = static_cast<std::int32_t>(std::min(z[i] * per_metre + 0.5f, most));
+    // And the rows with a hole counted, so that a window of rows without one skips its count.
+    scratch.hole_rows_before.resize(static_cast<std::size_t>(rows) + 1);
+    scratch.hole_rows_before[0] = 0;
+    for (int r = 0; r < rows; ++r) {
+        const std::size_t first = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+        int holes = 0;
+        for (std::size_t i = first; i < first + static_cast<std::size_t>(cols); ++i) {
+            units[i] = static_cast<std::int32_t>(std::min(z[i] * per_metre + 0.5f, most));
+            holes += static_cast<int>(!(z[i] > 0.0f));
+        }
+        scratch.hole_rows_before[static_cast<std::size_t>(r) + 1] =
+            scratch.hole_rows_before[static_cast<std::size_t>(r)] + (holes > 0 ? 1 : 0);
+    }
+    const auto hole_rows = [&](int first, int last) {  // in rows [first, last] clamped to the frame
+        return scratch.hole_rows_before[static_cast<std::size_t>(std::min(last, rows - 1)) + 1] -
+               scratch.hole_rows_before[static_cast<std::size_t>(std::max(first, 0))];
+    };
     // The column sums of the window's rows, clamped to the frame (the border replicated, as
     // BORDER_REPLICATE does), padded by `radius` either side with the end columns' sums.
     const std::size_t padded = static_cast<std::size_t>(cols + 2 * radius);
@@ -328,19 +342,27 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     scratch.prefix_count.resize(padded + 1);
     std::int32_t* __restrict column_sum = scratch.column_sum.data() + radius;
     std::int32_t* __restrict column_count = scratch.column_count.data() + radius;
-    const auto add_row = [&](int r, std::int32_t sign) {
-        const std::int32_t* __restrict row =
-            units + static_cast<std::size_t>(std::clamp(r, 0, rows - 1)) * static_cast<std::size_t>(cols);
-        for (int c = 0; c < cols; ++c) {
-            column_sum[c] += sign * row[c];  // a hole is 0 and adds nothing
-            column_count[c] += sign * static_cast<std::int32_t>(row[c] > 0);
-        }
+    const auto row_of = [&](int r) {
+        return units + static_cast<std::size_t>(std::clamp(r, 0, rows - 1)) * static_cast<std::size_t>(cols);
     };
-    for (int k = -radius; k <= radius; ++k) add_row(k, 1);
+    for (int k = -radius; k <= radius; ++k) {
+        const std::int32_t* __restrict row = row_of(k);
+        for (int c = 0; c < cols; ++c) {
+            column_sum[c] += row[c];  // a hole is 0 and adds nothing
+            column_count[c] += static_cast<std::int32_t>(row[c] > 0);
+        }
+    }
     for (int r = 0; r < rows; ++r) {
         if (r > 0) {
-            add_row(r + radius, 1);
-            add_row(r - radius - 1, -1);
+            // The row entering and the one leaving in one pass, without a multiply (SSE2 has no
+            // 32-bit one: a sign times the row was a fifth of the smoothing).
+            const std::int32_t* __restrict entering = row_of(r + radius);
+            const std::int32_t* __restrict leaving = row_of(r - radius - 1);
+            for (int c = 0; c < cols; ++c) {
+                column_sum[c] += entering[c] - leaving[c];
+                column_count[c] +=
+                    static_cast<std::int32_t>(entering[c] > 0) - static_cast<std::int32_t>(leaving[c] > 0);
+            }
         }
         for (int k = 1; k <= radius; ++k) {
             column_sum[-k] = column_sum[0];
@@ -348,7 +370,19 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
             column_sum[cols - 1 + k] = column_sum[cols - 1];
             column_count[cols - 1 + k] = column_count[cols - 1];
         }
+        // In place: the sums read `units`, never the smoothed rows.
+        float* row = depth.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+        const std::uint8_t* keep = scratch.near_edge.ptr<std::uint8_t>(r);
         std::uint32_t s = 0, n = 0;
+        if (hole_rows(r - radius, r + radius) == 0) {  // every window full: the count is side^2
+            for (std::size_t c = 0; c < padded; ++c) {
+                scratch.prefix_sum[c] = s;
+                s += static_cast<std::uint32_t>(scratch.column_sum[c]);
+            }
+            scratch.prefix_sum[padded] = s;
+            blend_row<true>(row, scratch.prefix_sum.data(), nullptr, keep, cols, side);
+            continue;
+        }
         for (std::size_t c = 0; c < padded; ++c) {
             scratch.prefix_sum[c] = s;
             scratch.prefix_count[c] = n;
@@ -357,10 +391,7 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
         }
         scratch.prefix_sum[padded] = s;
         scratch.prefix_count[padded] = n;
-        // In place: the sums read `units`, never the smoothed rows.
-        blend_row(depth.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols),
-                  scratch.prefix_sum.data(), scratch.prefix_count.data(), scratch.near_edge.ptr<std::uint8_t>(r), cols,
-                  side);
+        blend_row<false>(row, scratch.prefix_sum.data(), scratch.prefix_count.data(), keep, cols, side);
     }
 }
 

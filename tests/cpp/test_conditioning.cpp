@@ -151,11 +151,16 @@ TEST(SmoothAwayFromEdges, TakesTheMeanOfTheWindowsReadingsAsOpenCvsBoxFiltersGiv
     std::bernoulli_distribution hole(0.1), edge(0.01);
     struct Case {
         int rows, cols, radius;
+        int hole_row_period;  // holes only in every such row (0: none), so windows of rows without any
     };
-    for (const Case& frame : {Case{37, 53, 3}, Case{5, 4, 3}, Case{64, 1, 2}}) {
+    for (const Case& frame :
+         {Case{37, 53, 3, 1}, Case{5, 4, 3, 1}, Case{64, 1, 2, 1}, Case{70, 41, 3, 30}, Case{20, 30, 3, 0}}) {
         const int rows = frame.rows, cols = frame.cols, radius = frame.radius;  // a lambda reads them
         cv::Mat1f z(rows, cols);
-        for (float& v : z) v = hole(rng) ? 0.0f : depth(rng);
+        for (int r = 0; r < rows; ++r) {
+            const bool holes = frame.hole_row_period > 0 && r % frame.hole_row_period == 0;
+            for (float& v : z.row(r)) v = holes && hole(rng) ? 0.0f : depth(rng);
+        }
         std::vector<int> edges;
         for (int i = 0; i < rows * cols; ++i) {
             if (edge(rng)) edges.push_back(i);

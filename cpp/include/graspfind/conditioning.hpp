@@ -69,6 +69,7 @@ struct SmoothingScratch {
     std::vector<std::int32_t> units;                     // the readings, in kWindowSumUnitM
     std::vector<std::int32_t> column_sum, column_count;  // one row's window columns, padded
     std::vector<std::uint32_t> prefix_sum, prefix_count;
+    std::vector<int> hole_rows_before;  // how many of the rows before r have a hole
 };
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch);
