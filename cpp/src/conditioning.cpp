@@ -158,16 +158,18 @@ int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
             }
         } else {
             for (int c = 0; c < p.cols; ++c) {
-                const double z = depth.at(r, c);
-                const int hole = valid_depth(z) ? 0 : 1;
-                o[c] = hole ? 0.0f : static_cast<float>(z);
+                // The test on the float the copy keeps, as in the float rows: a reading too small
+                // for a float is a hole in both passes.
+                const auto z = static_cast<float>(depth.at(r, c));
+                const int hole = 1 - has_reading(z);
+                o[c] = hole ? 0.0f : z;
                 row_holes += hole;
             }
         }
         if (row_holes == 0) continue;
         p.row_has_hole[static_cast<std::size_t>(r)] = 1;
         holes += row_holes;
-        // A hole's copy is 0 and a reading's never is (has_reading, valid_depth: above 0).
+        // A hole's copy is 0 and a reading's never is (has_reading: above 0).
         int* n = p.run.data() + p.index(r, 0);
         unsigned char* column_has_hole = p.column_has_hole.data();
         for (int c = 0; c < p.cols; ++c) {
