@@ -4,11 +4,10 @@
 #include "graspfind/gradient.hpp"
 #include "statistics.hpp"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <type_traits>
 
 namespace graspfind {
@@ -302,11 +301,18 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
                             SmoothingScratch& scratch) {
     const auto plane = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
     const int side = 2 * radius + 1;
-    // The band beside the edges: OpenCV's dilation is the fast separable pass.
+    // The band beside the edges, each edge pixel's window marked in runs of `side` bytes: a few
+    // thousand edge pixels, where cv::dilate passed over the whole frame (the smoothing of a
+    // structured-light qhigh frame 0.90 -> 0.73 ms).
     scratch.near_edge.create(rows, cols);
     scratch.near_edge.setTo(0);
-    for (const int e : edges) scratch.near_edge(e / cols, e % cols) = 255;
-    cv::dilate(scratch.near_edge, scratch.near_edge, cv::getStructuringElement(cv::MORPH_RECT, {side, side}));
+    for (const int e : edges) {
+        const int r = e / cols, c = e % cols;
+        const int c0 = std::max(c - radius, 0), c1 = std::min(c + radius, cols - 1);
+        for (int y = std::max(r - radius, 0); y <= std::min(r + radius, rows - 1); ++y) {
+            std::memset(scratch.near_edge.ptr<std::uint8_t>(y) + c0, 255, static_cast<std::size_t>(c1 - c0 + 1));
+        }
+    }
     // The window sums by hand, not cv::boxFilter: OpenCV sums a float plane through double row
     // sums, and its box filters of the readings and of their count were four fifths of a noisy
     // frame's smoothing. Here the readings are whole units of kWindowSumUnitM, so that a window's
