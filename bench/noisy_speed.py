@@ -6,21 +6,23 @@ its clean frame; the clean ratios to Sobel unchanged).
 
 Every named view (graspfind.sim.VIEWS) at each seed is rendered once, degraded by each sensor
 model at its typical noise (scale 1), and timed on one thread: the median of `repeats` calls
-after warm-up, interleaved with the clean frame and the Sobel pass so that the machine's drift
-hits all three alike. Prints a row per frame and the medians of the ratios.
+after warm-up, in rounds of one clean call and one call on each noisy frame
+(graspfind.bench.interleaved_median_seconds), so that the machine's drift hits all alike; the
+Sobel pass back to back. Prints a row per frame and the medians of the ratios.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+from functools import partial
 
 
 def main(argv=None) -> int:
     import cv2
     import graspfind_cpp as gf
 
-    from graspfind.bench import median_seconds
+    from graspfind.bench import interleaved_median_seconds, median_seconds
     from graspfind.sim import VIEWS, Scene
     from graspfind.sim.sensors import SENSOR_NAMES, sensor_model
 
@@ -40,12 +42,18 @@ def main(argv=None) -> int:
         for q, frame in frames.items():
             camera = frame.intrinsics.to_camera()
             clean = frame.depth
+            noisy = {name: sensor_model(name).apply(frame, seed).depth for name in args.sensors}
+            # The Sobel pass on its own, back to back, as every session measured it (a pass
+            # between two find_grasp calls reads the frame from a cold cache, and takes twice as long).
             sobel = median_seconds(args.repeats, cv2.Sobel, clean, cv2.CV_32F, 1, 0, ksize=3)
-            clean_s = median_seconds(args.repeats, gf.find_grasp, clean, None, camera=camera)
+            calls = {"clean": partial(gf.find_grasp, clean, None, camera=camera)}
+            for name, depth in noisy.items():
+                calls[name] = partial(gf.find_grasp, depth, None, camera=camera)
+            seconds = interleaved_median_seconds(args.repeats, calls)
+            clean_s = seconds["clean"]
             sobel_ratios.append(clean_s / sobel)
             for name in args.sensors:
-                noisy = sensor_model(name).apply(frame, seed).depth
-                noisy_s = median_seconds(args.repeats, gf.find_grasp, noisy, None, camera=camera)
+                noisy_s = seconds[name]
                 ratios[name].append(noisy_s / clean_s)
                 print(
                     f"{q + ' seed ' + str(seed):<18} {name:<17} {clean_s * 1e3:8.3f} {noisy_s * 1e3:8.3f} "

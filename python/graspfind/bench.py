@@ -45,9 +45,26 @@ def time_call(fn, repeats, warmup=5):
 
 def median_seconds(repeats, call, *args, **kwargs):
     """The median wall time of `repeats` calls of call(*args, **kwargs), after one untimed call
-    (which fills find_grasp's workspace), in seconds: bench/noisy_speed.py's and
-    bench/everyday_speed.py's timer."""
+    (which fills find_grasp's workspace), in seconds: bench/everyday_speed.py's timer, and
+    bench/noisy_speed.py's for the Sobel pass."""
     return time_call(functools.partial(call, *args, **kwargs), repeats, warmup=1)["median_ms"] / 1e3
+
+
+def interleaved_median_seconds(repeats, calls):
+    """The median wall time in seconds of each of `calls` (a dict of name: no-argument callable),
+    timed in rounds: each call once a round, in turn, after one untimed round (which fills
+    find_grasp's workspace). A machine whose speed drifts from minute to minute then slows every
+    call alike, so ratios between them hold where one call's median taken before another's
+    did not: bench/noisy_speed.py's timer."""
+    for fn in calls.values():
+        fn()
+    seconds = {name: [] for name in calls}
+    for _ in range(repeats):
+        for name, fn in calls.items():
+            start = time.perf_counter()
+            fn()
+            seconds[name].append(time.perf_counter() - start)
+    return {name: statistics.median(times) for name, times in seconds.items()}
 
 
 def check_scores(candidates, camera=None, config=None):

@@ -34,6 +34,15 @@ def test_time_call_reports_median_and_worst():
     assert t["runs"] == 3
 
 
+def test_interleaved_median_seconds_times_each_call_once_a_round_in_turn():
+    order = []
+    calls = {name: (lambda name=name: order.append(name)) for name in ("clean", "noisy", "other")}
+    seconds = bench.interleaved_median_seconds(4, calls)
+    assert order == ["clean", "noisy", "other"] * 5  # one untimed round, then four timed
+    assert set(seconds) == set(calls)
+    assert all(s >= 0.0 for s in seconds.values())
+
+
 def test_quick_run_prints_every_stage_and_writes_json(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert bench.main(["--quick", "--no-cpp", "--json", str(out)]) == 0
