@@ -331,8 +331,11 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
         const std::size_t first = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
         int holes = 0;
         for (std::size_t i = first; i < first + static_cast<std::size_t>(cols); ++i) {
-            units[i] = static_cast<std::int32_t>(std::min(z[i] * per_metre + 0.5f, most));
-            holes += static_cast<int>(!(z[i] > 0.0f));
+            // A hole, and anything under half a unit or NaN (std::max(0, NaN) is 0), is 0 units,
+            // and the count reads the same. No branch, so that it vectorises.
+            const float v = std::max(0.0f, std::min(z[i] * per_metre + 0.5f, most));
+            units[i] = static_cast<std::int32_t>(v);
+            holes += static_cast<int>(v < 1.0f);
         }
         scratch.hole_rows_before[static_cast<std::size_t>(r) + 1] =
             scratch.hole_rows_before[static_cast<std::size_t>(r)] + (holes > 0 ? 1 : 0);

@@ -187,6 +187,28 @@ TEST(SmoothAwayFromEdges, TakesTheMeanOfTheWindowsReadingsAsOpenCvsBoxFiltersGiv
     }
 }
 
+TEST(SmoothAwayFromEdges, ReadsANanAsAHoleAndKeepsIt) {
+    // A NaN must not reach its neighbours' means (nor become an integer: undefined behaviour).
+    const int rows = 20, cols = 24;
+    std::vector<float> with_nan(static_cast<std::size_t>(rows * cols));
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> depth(0.5f, 0.7f);
+    for (float& v : with_nan) v = depth(rng);
+    std::vector<float> with_hole = with_nan;
+    const std::size_t at = 10 * cols + 12;
+    with_nan[at] = std::numeric_limits<float>::quiet_NaN();
+    with_hole[at] = 0.0f;
+    SmoothingScratch scratch;
+    smooth_away_from_edges(with_nan, rows, cols, {}, kSmoothingRadiusPx, scratch);
+    smooth_away_from_edges(with_hole, rows, cols, {}, kSmoothingRadiusPx, scratch);
+    EXPECT_TRUE(std::isnan(with_nan[at]));
+    for (std::size_t i = 0; i < with_nan.size(); ++i) {
+        if (i != at) {
+            EXPECT_EQ(with_nan[i], with_hole[i]) << i;
+        }
+    }
+}
+
 TEST(SmoothAwayFromEdges, LowersTheNoiseOfFlatFacesAndKeepsTheStep) {
     const Scene clean = one_box();
     Scene s = clean;
