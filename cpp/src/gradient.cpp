@@ -325,6 +325,11 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                 edges.end());
 }
 
+void find_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& out) {
+    find_edges(depth, threshold, out);
+    keep_steps(depth, threshold, out, noise_sigma_1m);
+}
+
 void GradientTiles::reset(const DepthView& depth) {
     depth_ = depth;
     create_planes(depth, planes_, false);

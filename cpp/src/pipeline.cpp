@@ -144,8 +144,7 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
     if (smooth) {
         // Only steps are kept sharp: a slope's window mean is the slope itself, and what the
         // noise alone made an edge is what the smoothing is for.
-        find_edges(conditioned, static_cast<float>(frame.config.edge_threshold), workspace.edges);
-        keep_steps(conditioned, static_cast<float>(frame.config.edge_threshold), workspace.edges, frame.noise.sigma_1m);
+        find_steps(conditioned, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, workspace.edges);
         smooth_away_from_edges(workspace.conditioned, depth.rows, depth.cols, workspace.edges, kSmoothingRadiusPx,
                                workspace.smoothing);
         frame.smoothed = true;
@@ -168,8 +167,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
                                      ConditionedFrame& frame) {
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
-    find_edges(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges);
-    keep_steps(frame.depth, static_cast<float>(used.edge_threshold), workspace.edges, frame.noise.sigma_1m);
+    find_steps(frame.depth, static_cast<float>(used.edge_threshold), frame.noise.sigma_1m, workspace.edges);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support, camera);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).

@@ -59,6 +59,9 @@ constexpr int kSlopeOffsetPx = 5;
 constexpr double kEdgeNoiseSigmas = 3.0;
 void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges, double noise_sigma_1m = 0.0);
 
+// find_edges, then keep_steps on its list: the edge pixels that are steps, into `out`.
+void find_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& out);
+
 // depth_gradient's gx and gy computed only where they are read: in tiles of kTileRows x
 // kTileCols pixels, each the first time a window touching it is required, with depth_gradient's
 // own arithmetic, so every value read equals depth_gradient's to the bit. The search reads the
