@@ -1,6 +1,7 @@
 #include "graspfind/objects.hpp"
 
 #include "graspfind/depth.hpp"
+#include "statistics.hpp"
 
 #include <algorithm>
 #include <stdexcept>
@@ -54,6 +55,8 @@ void ObjectRegions::reset(const DepthView& depth, const RgbView& rgb, const Conf
     if (color && !(color_ && color_->same_test(config))) color_.emplace(config);
     mask_.emplace(depth, rgb, config, support, color ? &*color_ : nullptr);
     min_area_ = config.min_object_area_px;
+    max_step_m_ = static_cast<float>(2.0 * config.edge_threshold);
+    float_rows_ = depth.type == DepthType::float32 && depth.rows_contiguous();
     depth_ = depth;
     config_ = &config;
     camera_ = camera;
@@ -72,17 +75,31 @@ int ObjectRegions::at(int r, int c) {
         }
         regions_.push_back(Region{});
         const int region = static_cast<int>(regions_.size()) - 1;
-        flood(r, c, region);
-        split_container(region);  // (r, c) may now be on its floor (< 0) or in one of its pieces
+        flood(r, c, region, false);
+        // (r, c) may now be on a container's floor (< 0), or in one of the pieces of either split.
+        if (!split_container(region)) split_at_steps(region);
     }
     if (state < 0) return 0;
     return regions_[static_cast<std::size_t>(state)].area >= min_area_ ? state : 0;
 }
 
+// Whether neighbours (r0, c0) and (r1, c1) lie across a depth step: both have readings more than
+// twice edge_threshold apart, a step whose central difference alone passes it. A surface steeper
+// than that from one pixel to the next (84 degrees to the ray at the default) is no surface a
+// pad could hold. A hole joins, as the mask alone would. In float, as has_step's scan of float
+// rows reads it.
+bool ObjectRegions::across_step(int r0, int c0, int r1, int c1) const {
+    if (float_rows_) return readings_across_step(depth_.row<float>(r0)[c0], depth_.row<float>(r1)[c1]);
+    return readings_across_step(static_cast<float>(depth_.at(r0, c0)), static_cast<float>(depth_.at(r1, c1)));
+}
+
 // A scanline flood: the region grows a row run at a time, and each run looks for new runs in the
 // rows above and below, one pixel beyond either end (8-connectivity). Every pixel's mask test is
-// asked once, when its state leaves 0.
-void ObjectRegions::flood(int r, int c, int region) {
+// asked once, when its state leaves 0. `again`: split_at_steps floods a region's own pixels
+// again, into pieces: the mask is not asked (the first flood asked every neighbour, so a pixel
+// still at 0 is on it), and no run crosses a depth step, so that a pixel across one from the
+// piece keeps state 0, for its own piece or for this one by another path.
+void ObjectRegions::flood(int r, int c, int region, bool again) {
     const int cols = state_.cols;
     Region& out = regions_[static_cast<std::size_t>(region)];
     out.first_pixel = r * cols + c;
@@ -90,7 +107,7 @@ void ObjectRegions::flood(int r, int c, int region) {
     out.first_col = out.last_col = c;
     out.runs_begin = runs_.size();
     stack_.clear();
-    grow_run(r, c, region);
+    grow_run(r, c, region, again);
     while (!stack_.empty()) {
         const int x1 = stack_.back();
         stack_.pop_back();
@@ -109,12 +126,16 @@ void ObjectRegions::flood(int r, int c, int region) {
             int* row = state_.ptr<int>(ny);
             for (int nx = std::max(0, x0 - 1); nx <= std::min(cols - 1, x1 + 1); ++nx) {
                 if (row[nx] != 0) continue;
-                if ((*mask_)(ny, nx)) {
-                    nx = grow_run(ny, nx, region);  // the run's last pixel: the next is off the mask or known
-                } else {
+                if (!again && !(*mask_)(ny, nx)) {
                     row[nx] = -1;
                     off_mask_.push_back(ny * cols + nx);
+                    continue;
                 }
+                // Again, joined by any of its (up to three) neighbours in the run not across a step.
+                bool joined = !again;
+                for (int x = std::max(x0, nx - 1); x <= std::min(x1, nx + 1) && !joined; ++x)
+                    joined = !across_step(y, x, ny, nx);
+                if (joined) nx = grow_run(ny, nx, region, again);  // its last pixel: the next is off it or known
             }
         }
     }
@@ -122,13 +143,21 @@ void ObjectRegions::flood(int r, int c, int region) {
 }
 
 // Marks the run through (y, x), a mask pixel whose state is 0, as the region, extending it left
-// and right while the mask holds, and queues it; returns its last column.
-int ObjectRegions::grow_run(int y, int x, int region) {
+// and right while the mask holds (`again`: while no depth step lies between neighbours), and
+// queues it; returns its last column.
+int ObjectRegions::grow_run(int y, int x, int region, bool again) {
     const int cols = state_.cols;
     int* row = state_.ptr<int>(y);
     const auto extend = [&](int from, int step) {
         int end = from;
-        for (int nx = from + step; nx >= 0 && nx < cols && row[nx] == 0; nx += step) {
+        for (int nx = from + step; nx >= 0 && nx < cols; nx += step) {
+            if (row[nx] != 0) break;
+            if (again) {
+                if (across_step(y, nx - step, y, nx)) break;  // on the mask: left at 0
+                row[nx] = region;
+                end = nx;
+                continue;
+            }
             if (!(*mask_)(y, nx)) {
                 row[nx] = -1;
                 off_mask_.push_back(y * cols + nx);
@@ -219,11 +248,11 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     return floor;
 }
 
-void ObjectRegions::split_container(int region) {
-    if (!support_normal_) return;
+bool ObjectRegions::split_container(int region) {
+    if (!support_normal_) return false;
     const Region g = regions_[static_cast<std::size_t>(region)];
     const auto floor = container_floor(g);
-    if (!floor) return;
+    if (!floor) return false;
     for_each_pixel(g, [&](int y, int x) {
         const bool in_front = floor->in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m);
         state_(y, x) = !in_front ? kFloor : touches_outside(y, x) ? kInFrontOnBorder : kInFrontInside;
@@ -235,17 +264,113 @@ void ObjectRegions::split_container(int region) {
         regions_.push_back(Region{});
         flood_piece(y * state_.cols + x, static_cast<int>(regions_.size()) - 1);
     });
+    return true;
+}
+
+// Whether two 4-neighbours of the region lie across a depth step (across_step). Every region is
+// asked, and most (a box, a can) have none: float rows are read through pointers, in float, where
+// DepthView::at's switch a pixel made this scan a twentieth of a clean frame.
+bool ObjectRegions::has_step(const Region& g) const {
+    const int cols = state_.cols;
+    for (std::size_t k = g.runs_begin; k < g.runs_end; k += 2) {
+        const int y = runs_[k] / cols, x0 = runs_[k] % cols, x1 = runs_[k + 1] % cols;
+        const int* below = y + 1 < state_.rows ? state_.ptr<int>(y + 1) : nullptr;
+        const int region = state_(y, x0);
+        if (!float_rows_) {
+            for (int x = x0; x <= x1; ++x) {
+                if (x < x1 && across_step(y, x, y, x + 1)) return true;
+                if (below && below[x] == region && across_step(y, x, y + 1, x)) return true;
+            }
+            continue;
+        }
+        // Without a branch a pixel, so that the compiler vectorises it.
+        const float* z = depth_.row<float>(y);
+        int steps = 0;
+        for (int x = x0; x < x1; ++x) steps |= readings_across_step(z[x], z[x + 1]);
+        if (below) {
+            const float* z_below = depth_.row<float>(y + 1);
+            for (int x = x0; x <= x1; ++x)
+                steps |= static_cast<int>(below[x] == region) & readings_across_step(z[x], z_below[x]);
+        }
+        if (steps) return true;
+    }
+    return false;
+}
+
+// The median depth of a region's runs' middle pixels (0 where none has a reading).
+double ObjectRegions::median_depth(const Region& g) {
+    const int cols = state_.cols;
+    depths_.clear();
+    for (std::size_t k = g.runs_begin; k < g.runs_end; k += 2) {
+        const int middle = (runs_[k] + runs_[k + 1]) / 2;
+        const double z = depth_.at(middle / cols, middle % cols);
+        if (valid_depth(z)) depths_.push_back(z);
+    }
+    return depths_.empty() ? 0.0 : median_of(depths_);
+}
+
+// A region that is no container, split into its pieces that no depth step crosses: touching
+// objects of different heights (a pile, a can against a box, a box on a box) are then objects of
+// their own, as the fingers meet them, each with its own grasps. Flooded first by the mask alone,
+// so that a container is judged whole (its floor, walls and objects), and then again by steps,
+// the first piece keeping the region's number. A region without a step is left as it was.
+void ObjectRegions::split_at_steps(int region) {
+    const Region g = regions_[static_cast<std::size_t>(region)];
+    if (!has_step(g)) return;
+    const bool fixture_sized = larger_than_an_object(region, median_depth(g));
+    // Its runs are the last in runs_ (flood appended them): cleared, and flooded again piece by piece.
+    region_runs_.assign(runs_.begin() + static_cast<std::ptrdiff_t>(g.runs_begin), runs_.end());
+    runs_.resize(g.runs_begin);
+    int* state = state_.ptr<int>(0);  // continuous: created by reset
+    const auto mark_runs = [&](int value) {
+        for (std::size_t k = 0; k < region_runs_.size(); k += 2)
+            std::fill(state + region_runs_[k], state + region_runs_[k + 1] + 1, value);
+    };
+    mark_runs(0);
+    const int cols = state_.cols;
+    const std::size_t first_new = regions_.size();
+    regions_[static_cast<std::size_t>(region)] = Region{};
+    int piece = 0;  // none yet: the first is `region`
+    bool a_piece_is_fixture_sized = false;
+    for (std::size_t k = 0; k < region_runs_.size(); k += 2) {
+        for (int i = region_runs_[k]; i <= region_runs_[k + 1]; ++i) {
+            if (state[i] != 0) continue;
+            if (piece == 0) {
+                piece = region;
+            } else {
+                regions_.push_back(Region{});
+                piece = static_cast<int>(regions_.size()) - 1;
+            }
+            flood(i / cols, i % cols, piece, true);
+            const Region& p = regions_[static_cast<std::size_t>(piece)];
+            a_piece_is_fixture_sized = a_piece_is_fixture_sized || larger_than_an_object(piece, median_depth(p));
+        }
+    }
+    if (!fixture_sized || !a_piece_is_fixture_sized) return;
+    // Larger than an object, and so is one of its pieces: a bin's walls (its floor the frame's
+    // support), a shelf, a slab with a box on it. It stays whole, a fixture, where its other pieces
+    // (a wall's inner face, a board) would pass for objects. A region whose every piece is no larger
+    // than an object is a pile of them, and stays split.
+    regions_.resize(first_new);
+    regions_[static_cast<std::size_t>(region)] = g;
+    runs_.resize(g.runs_begin);
+    runs_.insert(runs_.end(), region_runs_.begin(), region_runs_.end());
+    mark_runs(region);
+}
+
+bool ObjectRegions::larger_than_an_object(int region, double depth_m) const {
+    const double extent = extent_px(region);
+    if (camera_) return extent * depth_m / camera_->fx > config_->max_object_size_m;
+    return extent > config_->max_object_size_px;
 }
 
 // An 8-connected piece of a container in front of its floor (its marks kInFront*), from pixel
 // `start`; a piece with a pixel on the container's border is a fixture. A piece does not grow
-// across a depth edge (neighbours more than twice edge_threshold apart, a step whose central
-// difference alone passes it): seen from the side, an object stands in front of the far wall,
-// beside it in the image but not touching it. Its pixels lie in the container's runs, which reset
-// clears.
+// across a depth step (across_step), as no region does: seen from the side, an object stands in
+// front of the far wall, beside it in the image but not touching it. Its pixels lie in the
+// container's runs, which reset clears.
 void ObjectRegions::flood_piece(int start, int region) {
     const int rows = state_.rows, cols = state_.cols;
-    const double max_step_m = 2.0 * config_->edge_threshold;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
     Region& out = regions_[static_cast<std::size_t>(region)];
     out.first_pixel = start;
@@ -271,8 +396,7 @@ void ObjectRegions::flood_piece(int start, int region) {
         for (int ny = std::max(0, y - 1); ny <= std::min(rows - 1, y + 1); ++ny) {
             for (int nx = std::max(0, x - 1); nx <= std::min(cols - 1, x + 1); ++nx) {
                 const int s = state[ny * cols + nx];
-                if ((s == kInFrontOnBorder || s == kInFrontInside) &&
-                    std::abs(depth_.at(ny, nx) - depth_.at(y, x)) <= max_step_m) {
+                if ((s == kInFrontOnBorder || s == kInFrontInside) && !across_step(y, x, ny, nx)) {
                     take(ny * cols + nx);
                 }
             }

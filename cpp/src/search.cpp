@@ -425,10 +425,7 @@ private:
     // across than max_object_size (metres at the candidate's depth, with a camera): a bin's walls
     // or a shelf, which no grasp lifts.
     bool is_fixture(const Candidate& cand) const {
-        if (objects_.fixture(cand.object_id)) return true;
-        const double extent_px = objects_.extent_px(cand.object_id);
-        if (camera_) return extent_px * cand.depth / camera_->fx > config_.max_object_size_m;
-        return extent_px > config_.max_object_size_px;
+        return objects_.fixture(cand.object_id) || objects_.larger_than_an_object(cand.object_id, cand.depth);
     }
 
     // A surface steeper than max_surface_slope (a side, not a top) is grasped across only where

@@ -233,3 +233,73 @@ TEST(ObjectRegions, MatchTheReferenceForOtherThresholdsAndHues) {
         }
     }
 }
+
+namespace {
+
+// The regions of a scene under the foreground test, asked at the given pixels (u, v) in that order.
+std::vector<int> regions_at(const test::Scene& s, const std::vector<std::pair<int, int>>& pixels,
+                            const Config& config = Config{}) {
+    const DepthView depth = s.depth_view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ObjectRegions regions;
+    regions.reset(depth, no_rgb, config, table);
+    std::vector<int> out;
+    for (const auto& [u, v] : pixels) out.push_back(regions.at(v, u));
+    return out;
+}
+
+}  // namespace
+
+// Touching boxes, 3 and 6 cm tall, form one component of the foreground mask, but a 3 cm step
+// between them: two objects, whichever is asked first. Two of one height stay one region, as a
+// hole between them (or in one) does not split it.
+TEST(ObjectRegions, SplitTouchingObjectsAtTheDepthStepBetweenThem) {
+    test::Scene s;
+    s.boxes = {{100, 60, 40, 40, 0.0, 0.06}, {60, 60, 40, 40, 0.0, 0.03}};  // the first drawn on the seam, u 80
+    s.render();
+    for (const bool low_first : {true, false}) {
+        const auto r = low_first ? regions_at(s, {{60, 60}, {100, 60}, {79, 60}, {80, 60}})
+                                 : regions_at(s, {{100, 60}, {60, 60}, {80, 60}, {79, 60}});
+        const int low = low_first ? r[0] : r[1], high = low_first ? r[1] : r[0];
+        ASSERT_GT(low, 0);
+        ASSERT_GT(high, 0);
+        EXPECT_NE(low, high);
+        EXPECT_EQ(low_first ? r[2] : r[3], low);   // u 79: the low box's last column
+        EXPECT_EQ(low_first ? r[3] : r[2], high);  // u 80: the high box's first
+    }
+    test::Scene same = s;
+    same.boxes[0].height_m = 0.03;
+    same.render();
+    same.depth[static_cast<std::size_t>(60 * same.cols + 80)] = 0.0f;  // a hole on the seam
+    const auto r = regions_at(same, {{60, 60}, {100, 60}});
+    EXPECT_GT(r[0], 0);
+    EXPECT_EQ(r[0], r[1]);
+}
+
+// The pieces keep min_object_area_px: a small box on a large one is dropped, not joined.
+TEST(ObjectRegions, APieceSmallerThanAnObjectIsNone) {
+    test::Scene s;
+    s.boxes = {{80, 60, 4, 4, 0.0, 0.07}, {80, 60, 80, 60, 0.0, 0.03}};  // the first drawn where they overlap
+    s.render();
+    Config config;
+    config.min_object_area_px = 30;
+    const auto r = regions_at(s, {{80, 60}, {60, 50}}, config);
+    EXPECT_EQ(r[0], 0);  // on the 4 x 4 top: 25 px
+    EXPECT_GT(r[1], 0);
+}
+
+// Ten touching boxes in a row, 3 and 6 cm tall in turn: 400 px across, larger than an object
+// (max_object_size_px 360), but each piece no larger than one. A pile, split into its ten.
+TEST(ObjectRegions, SplitAPileLargerThanAnObjectWhoseEveryPieceIsNoLarger) {
+    test::Scene s;
+    s.cols = 440;
+    for (int k = 0; k < 10; ++k) s.boxes.push_back({40.0 + 40 * k, 60, 40, 40, 0.0, k % 2 ? 0.06 : 0.03});
+    s.render();
+    std::vector<std::pair<int, int>> centres;
+    for (const test::Box& b : s.boxes) centres.push_back({static_cast<int>(b.u), static_cast<int>(b.v)});
+    std::vector<int> r = regions_at(s, centres);
+    ASSERT_EQ(std::count(r.begin(), r.end(), 0), 0);
+    std::sort(r.begin(), r.end());
+    EXPECT_EQ(std::unique(r.begin(), r.end()), r.end());  // ten regions
+}

@@ -192,7 +192,8 @@ TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
 
 // A slab larger than an object, with a box on it: its top is parallel to the table and holds the
 // box, but runs out to the region's border (a slab, or a sagging floor bulging in front of its
-// plane, not a container). It is not split: the slab and the box stay one fixture.
+// plane, not a container). It is not split, by its floor or by the step around the box (a region
+// larger than an object is not split at steps): the slab and the box stay one fixture.
 TEST(ObjectRegions, DoNotSplitARegionWhoseFloorRunsToItsBorder) {
     const Box box{190, 140, 40, 40};
     const Frame frame(280, 380, [&](int u, int v) {

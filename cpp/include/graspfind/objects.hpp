@@ -3,6 +3,7 @@
 #pragma once
 
 #include "graspfind/color.hpp"
+#include "graspfind/depth.hpp"
 #include "graspfind/support_plane.hpp"
 #include "graspfind/types.hpp"
 
@@ -72,9 +73,13 @@ private:
 
 // Object regions: the 8-connected components of the ObjectMask, components smaller than
 // min_object_area_px dropped, found only where they are asked about (the pipeline's path): the
-// first question about a pixel of an object floods the object (its component), so a frame costs the area of the objects
-// its candidates touch, not the image's. The state plane stays allocated across frames of one size; a new frame clears
-// only the pixels the last one touched.
+// first question about a pixel of an object floods the object (its component), so a frame costs
+// the area of the objects its candidates touch, not the image's. The state plane stays allocated
+// across frames of one size; a new frame clears only the pixels the last one touched.
+//
+// A component that is no container is split into the pieces that no depth step crosses
+// (split_at_steps): touching objects of different heights (a pile) are two. One larger than an
+// object stays whole where a piece of it is larger than an object too (a bin's walls, a shelf).
 //
 // A container (split_container): with a camera and the foreground test, a region larger than
 // max_object_size_m across (in 3-D) that holds its own support is split by it. Objects in a bin
@@ -98,12 +103,12 @@ public:
     //! The first pixel of a region in raster order, r * cols + c: its place in a whole-image labelling's scan.
     int first_pixel(int region) const { return regions_[static_cast<std::size_t>(region)].first_pixel; }
     //! The diagonal of a region's bounding box, in pixels (what max_object_size is compared with).
-    double extent_px(int region) const {
-        const Region& g = regions_[static_cast<std::size_t>(region)];
-        return std::hypot(g.last_row - g.first_row + 1, g.last_col - g.first_col + 1);
-    }
+    double extent_px(int region) const { return regions_[static_cast<std::size_t>(region)].diagonal(); }
     //! Whether a region is a container's wall or rim (split_container): a fixture, whatever its size.
     bool fixture(int region) const { return regions_[static_cast<std::size_t>(region)].fixture; }
+    // Whether a region is larger across than max_object_size: in metres at depth_m with a camera,
+    // else in pixels. A bin's walls or a shelf, which no grasp lifts: a fixture too.
+    bool larger_than_an_object(int region, double depth_m) const;
 
 private:
     struct Region {
@@ -112,13 +117,22 @@ private:
         int first_row = 0, last_row = 0, first_col = 0, last_col = 0;  // its bounding box
         std::size_t runs_begin = 0, runs_end = 0;                      // its runs in runs_
         bool fixture = false;
+        double diagonal() const { return std::hypot(last_row - first_row + 1, last_col - first_col + 1); }
     };
 
-    void flood(int r, int c, int region);
-    int grow_run(int y, int x, int region);
-    void split_container(int region);
+    void flood(int r, int c, int region, bool again);
+    int grow_run(int y, int x, int region, bool again);
+    bool split_container(int region);  // whether it was a container
+    bool has_step(const Region& g) const;
+    void split_at_steps(int region);
+    double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
     bool touches_outside(int r, int c) const;
+    bool across_step(int r0, int c0, int r1, int c1) const;
+    // 1 where both are readings more than max_step_m_ apart, else 0 (see across_step).
+    int readings_across_step(float z0, float z1) const {
+        return has_reading(z0) & has_reading(z1) & static_cast<int>(std::abs(z1 - z0) > max_step_m_);
+    }
     void flood_piece(int start, int region);
     template <class PixelFn>
     void for_each_pixel(const Region& g, PixelFn&& fn) const;
@@ -126,6 +140,8 @@ private:
     std::optional<ObjectMask> mask_;
     std::optional<ColorTest> color_;  // kept across frames while the config asks for the same test
     int min_area_ = 0;
+    float max_step_m_ = 0.0f;  // a depth step between neighbours: twice edge_threshold (across_step)
+    bool float_rows_ = false;  // whether depth_'s rows can be read as float arrays
     DepthView depth_;
     const Config* config_ = nullptr;
     std::optional<Camera> camera_;
@@ -136,6 +152,8 @@ private:
     std::vector<int> stack_;            // the flood's runs to look beside: (row, first column, last column)
     std::vector<Region> regions_;       // index 0 unused
     std::vector<PlaneSample> samples_;  // a region's grid samples, for its floor
+    std::vector<int> region_runs_;      // a region's runs while split_at_steps floods it again
+    std::vector<double> depths_;        // a region's depths, for their median
 };
 
 //! The object test, checked: color needs an RGB image (std::invalid_argument naming rgb).
