@@ -342,8 +342,9 @@ void ObjectRegions::split_at_steps(int region) {
                 piece = static_cast<int>(regions_.size()) - 1;
             }
             flood(i / cols, i % cols, piece, true);
-            const Region& p = regions_[static_cast<std::size_t>(piece)];
-            a_piece_is_fixture_sized = a_piece_is_fixture_sized || larger_than_an_object(piece, median_depth(p));
+            if (fixture_sized && !a_piece_is_fixture_sized)
+                a_piece_is_fixture_sized =
+                    larger_than_an_object(piece, median_depth(regions_[static_cast<std::size_t>(piece)]));
         }
     }
     if (!fixture_sized || !a_piece_is_fixture_sized) return;

@@ -176,3 +176,20 @@ def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
             ]
             assert heights, (seed, obj.name)
             assert all(0.0 <= h - diameter / 2 <= 0.012 for h in heights), (seed, obj.name, heights)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own(seed):
+    # The pile's objects touch: one component of the foreground. Split at the depth steps between
+    # them (ObjectRegions::split_at_steps), each gets its own object_id and its own grasps. Before
+    # the split, seed 0's 18 grasps fell on 3 object ids, one of them spanning 5 true objects (seed
+    # 1: 4 ids, one on 5); now 5 ids each, none on more than 4. Same-height neighbours still join.
+    frame = frames("pile", seed)["qhigh"]
+    grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=2 * len(frame.objects))
+    masks = object_masks(frame)
+    true_objects = {}
+    for g in grasps:
+        u, v = int(round(g.center[0])), int(round(g.center[1]))
+        true_objects.setdefault(g.object_id, set()).update(k for k, m in masks.items() if m[v, u])
+    assert len(true_objects) >= 5
+    assert max(len(s) for s in true_objects.values()) <= 4
