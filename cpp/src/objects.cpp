@@ -268,8 +268,8 @@ bool ObjectRegions::split_container(int region) {
 }
 
 // Whether two 4-neighbours of the region lie across a depth step (across_step). Every region is
-// asked, and most (a box, a can) have none: float rows are read through pointers, in float, where
-// DepthView::at's switch a pixel made this scan a twentieth of a clean frame.
+// asked, and most (a box, a can) have none, so each is read whole: float rows through pointers,
+// without a branch a pixel, so that the scan vectorises; other views through across_step.
 bool ObjectRegions::has_step(const Region& g) const {
     const int cols = state_.cols;
     for (std::size_t k = g.runs_begin; k < g.runs_end; k += 2) {
