@@ -50,17 +50,12 @@ Polygon convex_hull(Polygon points) {
     return hull;
 }
 
-constexpr double kSparseFromPx = 6.0;
 constexpr double kFar = 1e9;  // pixels: no finger path reaching this far is ever tested pixel by pixel
 
-int first_multiple(int from, int step) {
-    return (from + step - 1) / step * step;  // from >= 0
-}
-
-// Calls visit(u, v) for the pixel centres inside the convex polygon that lie in the image and on
-// the grid of every `step`-th row and column, row by row; stops early when visit returns false.
+// Calls visit(u, v) for the pixel centres inside the convex polygon that lie in the image, row by
+// row; stops early when visit returns false.
 template <typename Visit>
-void for_each_pixel_in(const Polygon& hull, int rows, int cols, int step, Visit&& visit) {
+void for_each_pixel_in(const Polygon& hull, int rows, int cols, Visit&& visit) {
     if (hull.n < 3) return;
     struct Edge {
         double y0, y1, x0, dx_dy;
@@ -80,9 +75,9 @@ void for_each_pixel_in(const Polygon& hull, int rows, int cols, int step, Visit&
         edges[static_cast<std::size_t>(n_edges++)] = {lo.y(), hi.y(), lo.x(), (hi.x() - lo.x()) / (hi.y() - lo.y())};
     }
     if (!(top >= -kFar && bottom <= kFar)) return;  // NaN, or corners out of all reach: no pixel
-    const int v0 = first_multiple(std::max(0, static_cast<int>(std::ceil(std::max(top, -1.0)))), step);
+    const int v0 = std::max(0, static_cast<int>(std::ceil(std::max(top, -1.0))));
     const int v1 = std::min(rows - 1, static_cast<int>(std::floor(std::min(bottom, static_cast<double>(rows)))));
-    for (int v = v0; v <= v1; v += step) {
+    for (int v = v0; v <= v1; ++v) {
         double left = HUGE_VAL, right = -HUGE_VAL;
         for (int i = 0; i < n_edges; ++i) {
             const Edge& e = edges[static_cast<std::size_t>(i)];
@@ -92,9 +87,9 @@ void for_each_pixel_in(const Polygon& hull, int rows, int cols, int step, Visit&
             right = std::max(right, u);
         }
         if (!(left <= right)) continue;
-        const int u0 = first_multiple(std::max(0, static_cast<int>(std::ceil(std::max(left, -1.0)))), step);
+        const int u0 = std::max(0, static_cast<int>(std::ceil(std::max(left, -1.0))));
         const int u1 = std::min(cols - 1, static_cast<int>(std::floor(std::min(right, static_cast<double>(cols)))));
-        for (int u = u0; u <= u1; u += step) {
+        for (int u = u0; u <= u1; ++u) {
             if (!visit(u, v)) return;
         }
     }
@@ -137,9 +132,11 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const Eigen::Vector3d per_v = R.transpose() * Eigen::Vector3d(0.0, 1.0 / camera.fy, 0.0);
     const Eigen::Vector3d at_0 = R.transpose() * Eigen::Vector3d(-camera.cx / camera.fx, -camera.cy / camera.fy, 1.0);
     const Eigen::Vector3d shift = R.transpose() * origin;
-    // Every second row and column where a finger is at least kSparseFromPx pixels thick: what is
-    // 2 pixels wide or more is still seen, at a quarter of the reads.
-    const int step = t * camera.fx / origin.z() >= kSparseFromPx ? 2 : 1;
+    // A reading samples a pixel's footprint: the surface it saw may reach up to a pixel beyond it,
+    // and a curved flank seen from above has its widest line between two readings. So the fingers
+    // are tested grown by a pixel's pitch at the grasp's depth, on every pixel: a pad edge that
+    // misses the last reading of a mug's handle or a capsule's flank by less than a pixel strikes it.
+    const double pitch = origin.z() / camera.fx;
 
     // Calls strike(obstacle) for each reading under either finger's path with its inner face
     // anywhere from `inner` to `outer` out from the origin: the region both fingers sweep. False
@@ -148,8 +145,8 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const auto scan = [&](double inner, double outer, const auto& strike) {
         for (const double side : {-1.0, 1.0}) {
             Polygon corners;
-            for (const double x : {inner, outer + t}) {
-                for (const double y : {-w / 2.0, w / 2.0}) {
+            for (const double x : {inner - pitch, outer + t + pitch}) {
+                for (const double y : {-w / 2.0 - pitch, w / 2.0 + pitch}) {
                     for (const double z : {-d, d}) {
                         const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
                         if (!(p.z() > 0.0)) return false;  // the finger's path reaches behind the camera
@@ -160,7 +157,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
                 }
             }
             bool more = true;
-            for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, step, [&](int u, int v) {
+            for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, [&](int u, int v) {
                 const double z = depth.at(v, u);
                 if (!valid_depth(z)) return true;
                 const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
@@ -171,7 +168,9 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
                 // along a ray tilted from the approach, mostly) is not, nor is one in the closing
                 // stroke between the pad and the contact, which the pad meets as it closes.
                 const double out = side * q.x();
-                if (out < inner || out > outer + t || std::abs(q.y()) > w / 2.0 || q.z() >= d) return true;
+                if (out < inner - pitch || out > outer + t + pitch || std::abs(q.y()) > w / 2.0 + pitch || q.z() >= d) {
+                    return true;
+                }
                 more = strike(Obstacle{out, q.z()});
                 return more;
             });
@@ -183,7 +182,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const auto depth_at = [&](const std::vector<Obstacle>& obstacles, double half) {
         double free = d;
         for (const Obstacle& o : obstacles) {
-            if (o.out >= half && o.out <= half + t) free = std::min(free, o.down);
+            if (o.out >= half - pitch && o.out <= half + t + pitch) free = std::min(free, o.down);
         }
         return free;
     };
@@ -210,8 +209,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
             obstacles.push_back(o);
             return true;
         });
-        const double pixel_m = origin.z() / camera.fx;
-        for (double half = nominal / 2.0 + pixel_m; half <= widest && free < d; half += pixel_m) {
+        for (double half = nominal / 2.0 + pitch; half <= widest && free < d; half += pitch) {
             const double wider = depth_at(obstacles, half);
             if (wider > free) free = wider, pre = 2.0 * half;
         }
@@ -276,7 +274,7 @@ void check_in_pixels(Candidate& c, const DepthView& depth, const Config& config)
                 corners.add(c.center + side * x * closing + y * across);
             }
         }
-        for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, 1, [&](int u, int v) {
+        for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, [&](int u, int v) {
             const double z = depth.at(v, u);
             if (valid_depth(z) && z - z_contacts < free) free = z - z_contacts;
             return free > 0.0;

@@ -161,7 +161,7 @@ TEST(Clearance, ARaggedOutlineWithTheContactInsideItOpensThePadsPastIt) {
     const Box& b = s.boxes[0];
     const int edge = static_cast<int>(std::floor(b.u + b.size_u / 2));
     for (int v = static_cast<int>(b.v - b.size_v / 2); v <= static_cast<int>(b.v + b.size_v / 2); ++v) {
-        if (v % 4 >= 2) continue;  // 2 px tall, as the sparse grid of clearance.cpp sees them
+        if (v % 4 >= 2) continue;  // protrusions 2 px tall, 2 px apart
         for (int u = edge + 1; u <= edge + 2; ++u) s.at(u, v) = static_cast<float>(kTopM);
     }
     const Config config;
@@ -236,6 +236,47 @@ TEST(Clearance, TheClosingStrokeBetweenAContactAndItsPadNeverBlocks) {
     const Candidate c = checked(s, config);
     EXPECT_TRUE(c.clearance_passed);
     EXPECT_DOUBLE_EQ(c.closing_depth_m, config.finger_depth_m);
+}
+
+TEST(Clearance, AFlankWhoseLastReadingIsWithinAPixelOfThePadOpensThePadsPastIt) {
+    // The block's own side 1 mm below the contact, out to half a pixel short of the nominal pad's
+    // inner face: the surface that reading saw may reach under the pad (a curved flank's widest
+    // line lies between two readings), so the pads open a pixel's pitch further, no more.
+    Scene s = block_and({});
+    const Config config;
+    const double pitch_px = 1.0;
+    paint_own_side(s, 0.001, 0.0, (px(config.clearance_margin_m) - 0.5) * kTopM / kFx);
+    Candidate c = across_block(s);
+    check_clearance(c, s.depth_view(), test::camera_for(s, kFx), config);
+    EXPECT_TRUE(c.clearance_passed);
+    ASSERT_TRUE(c.pre_grasp_opening_m);
+    Grasp posed;
+    static_cast<Candidate&>(posed) = c;
+    attach_pose(posed, s.depth_view(), test::camera_for(s, kFx));
+    const double nominal = *posed.width_m + 2.0 * config.clearance_margin_m;
+    const double pitch_m = pitch_px * kTopM / kFx;
+    EXPECT_GT(*c.pre_grasp_opening_m, nominal + pitch_m);  // each pad moved out by at least a pitch
+    EXPECT_LE(*c.pre_grasp_opening_m, nominal + 4.0 * pitch_m);
+}
+
+TEST(Clearance, APixelWideObstacleUnderAFingerBlocks) {
+    // One reading 1 cm above the contacts under the +u finger, at an odd row and column, in the
+    // part of the footprint that every opening up to the second margin covers: a handle's edge or
+    // a neighbour's corner a pixel across is in the way, however the image is sampled.
+    const Config config;
+    for (const int offset : {0, 1}) {
+        Scene s = block_and({});
+        const Box& b = s.boxes[0];
+        const int edge = static_cast<int>(std::floor(b.u + b.size_u / 2));
+        int u = edge + static_cast<int>(std::lround(px(config.clearance_margin_m + 0.008)));
+        int v = static_cast<int>(b.v);
+        u += (u + offset) % 2;
+        v += (v + offset) % 2;
+        s.at(u, v) = static_cast<float>(kTopM - 0.01);
+        const Candidate c = checked(s, config);
+        EXPECT_FALSE(c.clearance_passed) << "at (" << u << ", " << v << ")";
+        EXPECT_DOUBLE_EQ(c.closing_depth_m, 0.0);
+    }
 }
 
 TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {

@@ -20,6 +20,9 @@
 // of the path from the camera (the grasped body seen along rays tilted from the approach), nor missing readings. The
 // readings tested are those onto which each finger's path from finger_depth_m above the contacts down to finger_depth_m
 // below projects.
+// A reading samples a pixel's footprint, so the surface it saw may reach up to a pixel beyond it
+// (a curved flank's widest line lies between two readings): each finger's box is tested grown by
+// a pixel's pitch at the grasp's depth along x and y, on every pixel.
 //
 // Without a camera the same test runs in pixels: the fingers are rectangles finger_thickness_px
 // by finger_pad_width_px beyond the inner faces at +-(width_px + 2 * clearance_margin_px) / 2
