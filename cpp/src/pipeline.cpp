@@ -237,13 +237,19 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
     }
     const Similarity similarity = similarity_for(candidates, camera, config);
     const std::vector<Score> scores = score_candidates(candidates, similarity);
-    std::vector<Grasp> grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
-    if (!config.require_clearance) {
-        for (Grasp& g : grasps) check_clearance(g, frame.depth, camera, fingers, down);
-        // Those whose fingers fit first, each part in score order: a user takes the first grasp,
-        // and one the fingers cannot reach (a pinch from rim to base, a finger on a neighbour) is
-        // the worse grasp whatever its support. None is dropped: that is require_clearance's.
-        std::stable_partition(grasps.begin(), grasps.end(), [](const Grasp& g) { return g.clearance_passed; });
+    std::vector<Grasp> grasps;
+    if (config.require_clearance) {
+        grasps = select_best(candidates, scores, similarity, config.grasps_per_object, n_best);
+    } else {
+        // The fingers are tested as the grasps are chosen, and those that fit come first, each part
+        // in score order: a user takes the first grasp, and one the fingers cannot reach (a pinch
+        // from rim to base, a finger on a neighbour) is the worse grasp whatever its support; the
+        // next one that fits takes its place and its object's quota. None is dropped (that is
+        // require_clearance's): where too few fit, those that do not fill the list after them.
+        grasps = select_fitting(candidates, scores, similarity, config.grasps_per_object, n_best, [&](Grasp& g) {
+            check_clearance(g, frame.depth, camera, fingers, down);
+            return g.clearance_passed;
+        });
     }
     if (camera) {
         // The pose from the depth the search read: filled and smoothed where it was conditioned.

@@ -13,8 +13,10 @@ double quality_of(int support, const Similarity& similarity) {
     return std::clamp(static_cast<double>(support) / most, 0.0, 1.0);
 }
 
-std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
-                               const Similarity& similarity, int grasps_per_object, int n_best) {
+namespace {
+
+void check_selection_inputs(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                            int grasps_per_object, int n_best) {
     if (scores.size() != candidates.size()) {
         throw std::invalid_argument("scores: " + std::to_string(scores.size()) + " scores for " +
                                     std::to_string(candidates.size()) + " candidates");
@@ -29,16 +31,44 @@ std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const s
             throw std::invalid_argument("scores: score " + std::to_string(i) + " is NaN");
         }
     }
+}
+
+Grasp grasp_of(const Candidate& candidate, const Score& score, const Similarity& similarity) {
+    Grasp g;
+    static_cast<Candidate&>(g) = candidate;
+    g.score = score.score;
+    g.support = score.support;
+    g.quality = quality_of(g.support, similarity);
+    return g;
+}
+
+// The choice of select_best and select_fitting; `fits` empty: every candidate fits, untested.
+std::vector<Grasp> choose(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                          const Similarity& similarity, int grasps_per_object, int n_best, const FitTest& fits) {
+    check_selection_inputs(candidates, scores, grasps_per_object, n_best);
     std::vector<std::size_t> ranked(candidates.size());
     std::iota(ranked.begin(), ranked.end(), std::size_t{0});
     std::stable_sort(ranked.begin(), ranked.end(),
                      [&](std::size_t a, std::size_t b) { return scores[a].score > scores[b].score; });
 
-    std::vector<std::size_t> chosen;
-    std::vector<bool> taken(candidates.size(), false);
+    std::vector<Grasp> chosen, set_aside;              // set_aside in rank order
+    std::vector<bool> seen(candidates.size(), false);  // chosen or set aside
+    // A candidate similar to one chosen is suppressed, and so is one similar to kTriesBesideBlocked
+    // set aside: the fingers were tried that often around it and did not fit (a bound on the
+    // tests, each of which costs tens of microseconds, on a pile whose every grasp is blocked).
+    constexpr int kTriesBesideBlocked = 8;
     auto suppressed = [&](std::size_t i) {
-        return std::any_of(chosen.begin(), chosen.end(),
-                           [&](std::size_t j) { return similar(candidates[i], candidates[j], similarity); });
+        const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
+        return std::any_of(chosen.begin(), chosen.end(), near) ||
+               std::count_if(set_aside.begin(), set_aside.end(), near) >= kTriesBesideBlocked;
+    };
+    // Chooses candidate i if it fits, else sets it aside; whether it was chosen.
+    auto take = [&](std::size_t i) {
+        seen[i] = true;
+        Grasp g = grasp_of(candidates[i], scores[i], similarity);
+        const bool fit = !fits || fits(g);
+        (fit ? chosen : set_aside).push_back(std::move(g));
+        return fit;
     };
     const auto limit = static_cast<std::size_t>(n_best);
     std::map<int, int> per_object;
@@ -46,30 +76,37 @@ std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const s
         if (chosen.size() == limit) break;
         int& count = per_object[candidates[i].object_id];
         if (count >= grasps_per_object || suppressed(i)) continue;
-        ++count;
-        chosen.push_back(i);
-        taken[i] = true;
+        if (take(i)) ++count;
     }
     for (std::size_t i : ranked) {  // fill by score
         if (chosen.size() == limit) break;
-        if (taken[i] || suppressed(i)) continue;
-        chosen.push_back(i);
-        taken[i] = true;
+        if (seen[i] || suppressed(i)) continue;
+        take(i);
     }
-    std::stable_sort(chosen.begin(), chosen.end(),
-                     [&](std::size_t a, std::size_t b) { return scores[a].score > scores[b].score; });
+    const auto by_score = [](const Grasp& a, const Grasp& b) { return a.score > b.score; };
+    std::stable_sort(chosen.begin(), chosen.end(), by_score);
+    // Stable: set_aside is in rank order, which breaks ties as the search's order does.
+    std::stable_sort(set_aside.begin(), set_aside.end(), by_score);
+    for (Grasp& g : set_aside) {  // the places left, to grasps that do not fit, apart from all chosen
+        if (chosen.size() == limit) break;
+        const bool apart =
+            std::none_of(chosen.begin(), chosen.end(), [&](const Candidate& c) { return similar(g, c, similarity); });
+        if (apart) chosen.push_back(std::move(g));
+    }
+    return chosen;
+}
 
-    std::vector<Grasp> grasps;
-    grasps.reserve(chosen.size());
-    for (std::size_t i : chosen) {
-        Grasp g;
-        static_cast<Candidate&>(g) = candidates[i];
-        g.score = scores[i].score;
-        g.support = scores[i].support;
-        g.quality = quality_of(g.support, similarity);
-        grasps.push_back(g);
-    }
-    return grasps;
+}  // namespace
+
+std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                               const Similarity& similarity, int grasps_per_object, int n_best) {
+    return choose(candidates, scores, similarity, grasps_per_object, n_best, FitTest{});
+}
+
+std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                                  const Similarity& similarity, int grasps_per_object, int n_best,
+                                  const FitTest& fits) {
+    return choose(candidates, scores, similarity, grasps_per_object, n_best, fits);
 }
 
 }  // namespace graspfind

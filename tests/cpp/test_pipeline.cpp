@@ -1,5 +1,7 @@
 #include "graspfind/pipeline.hpp"
 
+#include "graspfind/clearance.hpp"
+
 #include "graspfind/score.hpp"
 #include "graspfind/search.hpp"
 #include "graspfind/select.hpp"
@@ -109,22 +111,27 @@ TEST(FindGrasp, GraspsWhoseFingersFitComeFirstEachPartByScore) {
             EXPECT_GE(grasps[i].score, grasps[i + 1].score) << i;
         }
     }
-    // The same grasps as select_best's: only their order differs.
+    // Those that fail take no place from one that fits: of four places, select_best's, by score
+    // alone and tested after, hold fewer that fit than find_grasp's, which hold every one of them.
     const Config config;
-    const auto candidates = find_candidates(s.depth_view(), s.rgb_view(), test::camera_for(s), config);
-    const Similarity similarity = similarity_for(candidates, test::camera_for(s), config);
-    const auto selected =
-        select_best(candidates, score_candidates(candidates, similarity), similarity, config.grasps_per_object, 8);
-    ASSERT_EQ(selected.size(), grasps.size());
-    std::vector<bool> passes;  // in select_best's (score) order
-    for (const Grasp& o : selected) {
+    const Camera camera = test::camera_for(s);
+    const auto four = find_grasp(s.depth_view(), s.rgb_view(), camera, config, 4);
+    passing = static_cast<std::size_t>(
+        std::count_if(four.begin(), four.end(), [](const Grasp& g) { return g.clearance_passed; }));
+    const auto candidates = find_candidates(s.depth_view(), s.rgb_view(), camera, config);
+    const Similarity similarity = similarity_for(candidates, camera, config);
+    auto selected =
+        select_best(candidates, score_candidates(candidates, similarity), similarity, config.grasps_per_object, 4);
+    std::size_t selected_passing = 0;
+    for (Grasp& o : selected) {
+        check_clearance(o, s.depth_view(), camera, config);
+        if (!o.clearance_passed) continue;
+        ++selected_passing;
         const auto same = [&](const Grasp& g) { return o.p1 == g.p1 && o.p2 == g.p2; };
-        ASSERT_EQ(std::count_if(grasps.begin(), grasps.end(), same), 1);
-        passes.push_back(std::find_if(grasps.begin(), grasps.end(), same)->clearance_passed);
+        EXPECT_EQ(std::count_if(four.begin(), four.begin() + static_cast<long>(passing), same), 1);
     }
-    // By score alone a grasp that fails comes before one that passes: the order is the partition's.
-    const auto first_failing = std::find(passes.begin(), passes.end(), false);
-    EXPECT_NE(std::find(first_failing, passes.end(), true), passes.end());
+    EXPECT_LT(selected_passing, selected.size());
+    EXPECT_GT(passing, selected_passing);
 }
 
 TEST(FindGrasp, AllZeroOrAllNanDepthGivesNoGraspsNotAnError) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -107,4 +109,118 @@ TEST(SelectBest, EqualScoresKeepTheCandidatesOrder) {
     const auto best = select_best(candidates, scores, kSimilarity, 3, 3);
     ASSERT_EQ(best.size(), 3u);
     for (int i = 0; i < 3; ++i) EXPECT_EQ(best[static_cast<std::size_t>(i)].center.x(), 100.0 * i);
+}
+
+namespace {
+
+// A fit test that fails the candidates whose centre's u is listed, and counts its calls by u.
+struct FailAt {
+    std::vector<double> failing_u;
+    std::map<double, int> calls;
+    FitTest test() {
+        return [this](Grasp& g) {
+            ++calls[g.center.x()];
+            g.clearance_passed = std::find(failing_u.begin(), failing_u.end(), g.center.x()) == failing_u.end();
+            return g.clearance_passed;
+        };
+    }
+};
+
+}  // namespace
+
+TEST(SelectFitting, AGraspThatDoesNotFitGivesItsObjectsQuotaAndPlaceToTheNextThatDoes) {
+    // Object 1's best does not fit: its third candidate takes the quota place, before object 2's.
+    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 100), on_object(1, 200), on_object(2, 400),
+                                      on_object(2, 500)};
+    const std::vector<Score> s = {scored(90), scored(80), scored(70), scored(60), scored(50)};
+    FailAt fail{{0.0}, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 4, fail.test());
+    ASSERT_EQ(best.size(), 4u);
+    const std::vector<double> expected_u = {100, 200, 400, 500};
+    for (std::size_t i = 0; i < best.size(); ++i) {
+        EXPECT_EQ(best[i].center.x(), expected_u[i]) << i;
+        EXPECT_TRUE(best[i].clearance_passed) << i;
+    }
+    // By score alone the one that does not fit would have been first.
+    EXPECT_EQ(select_best(c, s, kSimilarity, 2, 4)[0].center.x(), 0.0);
+}
+
+TEST(SelectFitting, TestsEachCandidateOnceAndOnlyThoseAboutToBeChosen) {
+    // Six far-apart candidates on one object and a similar twin of the best: four places.
+    std::vector<Candidate> c;
+    for (int i = 0; i < 6; ++i) c.push_back(on_object(1, 100.0 * i));
+    c.push_back(on_object(1, 1.0));  // similar to the best, which fits: suppressed, never tested
+    std::vector<Score> s;
+    for (int i = 0; i < 6; ++i) s.push_back(scored(60 - i));
+    s.push_back(scored(59.5));
+    FailAt fail{{100.0}, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 4, fail.test());
+    ASSERT_EQ(best.size(), 4u);
+    EXPECT_EQ(fail.calls.count(1.0), 0u) << "the suppressed twin was tested";
+    EXPECT_EQ(fail.calls.count(500.0), 0u) << "a candidate past the last place was tested";
+    for (const auto& [u, n] : fail.calls) EXPECT_EQ(n, 1) << "candidate at u = " << u << " tested " << n << " times";
+    EXPECT_EQ(fail.calls.size(), 5u);  // 0, 100 (fails), 200, 300, 400
+}
+
+TEST(SelectFitting, OneThatDoesNotFitSuppressesNothing) {
+    // The best does not fit; its similar twin does, and is chosen.
+    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 1)};
+    const std::vector<Score> s = {scored(9), scored(8)};
+    FailAt fail{{0.0}, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 1, fail.test());
+    ASSERT_EQ(best.size(), 1u);
+    EXPECT_EQ(best[0].center.x(), 1.0);
+}
+
+TEST(SelectFitting, WhereTooFewFitThoseThatDoNotFillTheRestByScoreApartFromTheChosen) {
+    // Four candidates: one fits; of the three that do not, the one similar to it is left out.
+    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 100), on_object(1, 101), on_object(2, 300)};
+    const std::vector<Score> s = {scored(9), scored(8), scored(7), scored(6)};
+    FailAt fail{{0.0, 101.0, 300.0}, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 6, fail.test());
+    ASSERT_EQ(best.size(), 3u);
+    EXPECT_EQ(best[0].center.x(), 100.0);
+    EXPECT_TRUE(best[0].clearance_passed);
+    EXPECT_EQ(best[1].center.x(), 0.0);
+    EXPECT_FALSE(best[1].clearance_passed);
+    EXPECT_EQ(best[2].center.x(), 300.0);
+    EXPECT_FALSE(best[2].clearance_passed);
+}
+
+TEST(SelectFitting, WithEveryCandidateFittingItIsSelectBest) {
+    std::vector<Candidate> candidates;
+    std::vector<Score> scores;
+    for (int i = 0; i < 40; ++i) {
+        candidates.push_back(on_object(1 + i % 3, 7.0 * i, (i % 4) * 0.4));
+        scores.push_back(scored((i * 37) % 11));
+    }
+    FailAt none{{}, {}};
+    const auto fitting = select_fitting(candidates, scores, kSimilarity, 2, 8, none.test());
+    const auto best = select_best(candidates, scores, kSimilarity, 2, 8);
+    ASSERT_EQ(fitting.size(), best.size());
+    for (std::size_t i = 0; i < best.size(); ++i) {
+        EXPECT_EQ(fitting[i].center, best[i].center) << i;
+        EXPECT_EQ(fitting[i].angle, best[i].angle) << i;
+    }
+}
+
+TEST(SelectFitting, GivesUpOnAGraspAfterEightSimilarOnesDoNotFit) {
+    // Twelve similar candidates that all fail, and one far away that fits: eight of the twelve are
+    // tested, the far one chosen, and one of those set aside fills a place, the others being similar to it.
+    std::vector<Candidate> c;
+    for (int i = 0; i < 12; ++i) c.push_back(on_object(1, 0.25 * i));
+    c.push_back(on_object(2, 300));
+    std::vector<Score> s;
+    std::vector<double> failing;
+    for (int i = 0; i < 12; ++i) failing.push_back(0.25 * i);
+    for (int i = 0; i < 13; ++i) s.push_back(scored(70 - i));
+    FailAt fail{failing, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 6, fail.test());
+    EXPECT_EQ(fail.calls.size(), 9u);  // 0 to 1.75 and the far one
+    EXPECT_EQ(fail.calls.count(2.0), 0u);
+    ASSERT_EQ(best.size(), 2u);
+    EXPECT_EQ(best[0].center.x(), 300.0);
+    EXPECT_TRUE(best[0].clearance_passed);
+    EXPECT_EQ(best[1].center.x(), 0.0);  // the best of those set aside
+    EXPECT_FALSE(best[1].clearance_passed);
 }

@@ -10,6 +10,7 @@
 #include "graspfind/score.hpp"
 #include "graspfind/types.hpp"
 
+#include <functional>
 #include <vector>
 
 namespace graspfind {
@@ -24,5 +25,20 @@ double quality_of(int support, const Similarity& similarity);
 
 std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
                                const Similarity& similarity, int grasps_per_object, int n_best);
+
+// Tests the gripper on a grasp about to be chosen, records what it found on it (clearance.hpp's
+// fields) and says whether the fingers fit.
+using FitTest = std::function<bool(Grasp&)>;
+
+// select_best with the gripper asked as it chooses: a candidate about to be chosen is first put to
+// `fits` (once, and only then: the test costs more than the choice). One that fits is chosen as
+// select_best would; one that does not is set aside and takes neither its object's quota nor a
+// place, so the next fitting grasp of its object is chosen instead, or one beside it: a blocked
+// grasp suppresses none of the similar ones, a few millimetres over, until eight similar ones
+// have been set aside (then the rest are, untested: a bound on the tests). The places left after
+// every candidate is seen go to the set-aside ones, by score, still apart from those chosen. The
+// result: the grasps that fit, by score, then the others, by score.
+std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                                  const Similarity& similarity, int grasps_per_object, int n_best, const FitTest& fits);
 
 }  // namespace graspfind
