@@ -181,14 +181,16 @@ def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own(seed):
     # The pile's objects touch: one component of the foreground. Split at the depth steps between
-    # them (ObjectRegions::split_at_steps), each gets its own object_id and its own grasps. Before
-    # the split, seed 0's 18 grasps fell on 3 object ids, one of them spanning 5 true objects (seed
-    # 1: 4 ids, one on 5); now 5 ids each, none on more than 4. Same-height neighbours still join.
+    # them (ObjectRegions::split_at_steps), each gets its own object_id. Before the split, seed 0's
+    # 18 grasps fell on 3 object ids, one of them spanning 5 true objects (seed 1: 4 ids, one on 5).
+    # The candidates are read, not the grasps: an object whose every grasp is blocked gets none
+    # (select_fitting), which says nothing of the split. Now 5 ids each, none on more than 4 true
+    # objects. Same-height neighbours still join.
     frame = frames("pile", seed)["qhigh"]
-    grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=2 * len(frame.objects))
+    candidates = gf.find_candidates(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera())
     masks = object_masks(frame)
     true_objects = {}
-    for g in grasps:
+    for g in candidates:
         u, v = int(round(g.center[0])), int(round(g.center[1]))
         true_objects.setdefault(g.object_id, set()).update(k for k, m in masks.items() if m[v, u])
     assert len(true_objects) >= 5
