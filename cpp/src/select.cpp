@@ -42,16 +42,19 @@ Grasp grasp_of(const Candidate& candidate, const Score& score, const Similarity&
     return g;
 }
 
-// The choice of select_best and select_fitting; `fits` empty: every candidate fits, untested.
-std::vector<Grasp> choose(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
-                          const Similarity& similarity, int grasps_per_object, int n_best, const FitTest& fits) {
+}  // namespace
+
+// select_best is this with `fits` empty: every candidate fits, untested.
+std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
+                                  const Similarity& similarity, int grasps_per_object, int n_best,
+                                  const FitTest& fits) {
     check_selection_inputs(candidates, scores, grasps_per_object, n_best);
     std::vector<std::size_t> ranked(candidates.size());
     std::iota(ranked.begin(), ranked.end(), std::size_t{0});
     std::stable_sort(ranked.begin(), ranked.end(),
                      [&](std::size_t a, std::size_t b) { return scores[a].score > scores[b].score; });
 
-    std::vector<Grasp> chosen, set_aside;              // set_aside in rank order
+    std::vector<Grasp> chosen, set_aside;              // each in the order taken
     std::vector<bool> seen(candidates.size(), false);  // chosen or set aside
     // A candidate similar to one chosen is suppressed, and so is one similar to kTriesBesideBlocked
     // set aside: the fingers were tried that often around it and did not fit (a bound on the
@@ -85,7 +88,6 @@ std::vector<Grasp> choose(const std::vector<Candidate>& candidates, const std::v
     }
     const auto by_score = [](const Grasp& a, const Grasp& b) { return a.score > b.score; };
     std::stable_sort(chosen.begin(), chosen.end(), by_score);
-    // Stable: set_aside is in rank order, which breaks ties as the search's order does.
     std::stable_sort(set_aside.begin(), set_aside.end(), by_score);
     for (Grasp& g : set_aside) {  // the places left, to grasps that do not fit, apart from all chosen
         if (chosen.size() == limit) break;
@@ -96,17 +98,9 @@ std::vector<Grasp> choose(const std::vector<Candidate>& candidates, const std::v
     return chosen;
 }
 
-}  // namespace
-
 std::vector<Grasp> select_best(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
                                const Similarity& similarity, int grasps_per_object, int n_best) {
-    return choose(candidates, scores, similarity, grasps_per_object, n_best, FitTest{});
-}
-
-std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
-                                  const Similarity& similarity, int grasps_per_object, int n_best,
-                                  const FitTest& fits) {
-    return choose(candidates, scores, similarity, grasps_per_object, n_best, fits);
+    return select_fitting(candidates, scores, similarity, grasps_per_object, n_best, FitTest{});
 }
 
 }  // namespace graspfind
