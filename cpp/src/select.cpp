@@ -60,6 +60,10 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
     // set aside: the fingers were tried that often around it and did not fit (a bound on the
     // tests, each of which costs tens of microseconds, on a pile whose every grasp is blocked).
     constexpr int kTriesBesideBlocked = 8;
+    // And at most kSetAsidePerPlace times n_best set aside in all: a frame where nothing fits (boxes
+    // closer than a finger, every cluster tried eight times) costs tests in proportion to the
+    // places asked for, not to its candidates.
+    constexpr std::size_t kSetAsidePerPlace = 8;
     auto suppressed = [&](std::size_t i) {
         const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
         return std::any_of(chosen.begin(), chosen.end(), near) ||
@@ -74,15 +78,17 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
         return fit;
     };
     const auto limit = static_cast<std::size_t>(n_best);
+    const std::size_t most_set_aside = kSetAsidePerPlace * limit;
+    const auto done = [&] { return chosen.size() == limit || set_aside.size() == most_set_aside; };
     std::map<int, int> per_object;
     for (std::size_t i : ranked) {  // quota per object
-        if (chosen.size() == limit) break;
+        if (done()) break;
         int& count = per_object[candidates[i].object_id];
         if (count >= grasps_per_object || suppressed(i)) continue;
         if (take(i)) ++count;
     }
     for (std::size_t i : ranked) {  // fill by score
-        if (chosen.size() == limit) break;
+        if (done()) break;
         if (seen[i] || suppressed(i)) continue;
         take(i);
     }

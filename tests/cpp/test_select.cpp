@@ -224,3 +224,23 @@ TEST(SelectFitting, GivesUpOnAGraspAfterEightSimilarOnesDoNotFit) {
     EXPECT_EQ(best[1].center.x(), 0.0);  // the best of those set aside
     EXPECT_FALSE(best[1].clearance_passed);
 }
+
+TEST(SelectFitting, StopsTestingAfterEightSetAsidePerPlace) {
+    // A hundred far-apart candidates, none of which fits, for two places: sixteen are tested, and
+    // the best two of them fill the places.
+    std::vector<Candidate> c;
+    std::vector<Score> s;
+    std::vector<double> failing;
+    for (int i = 0; i < 100; ++i) {
+        c.push_back(on_object(1 + i % 7, 100.0 * i));
+        s.push_back(scored(1000 - i));
+        failing.push_back(100.0 * i);
+    }
+    FailAt fail{failing, {}};
+    const auto best = select_fitting(c, s, kSimilarity, 2, 2, fail.test());
+    EXPECT_EQ(fail.calls.size(), 16u);
+    ASSERT_EQ(best.size(), 2u);
+    EXPECT_EQ(best[0].center.x(), 0.0);
+    EXPECT_EQ(best[1].center.x(), 100.0);
+    EXPECT_FALSE(best[0].clearance_passed);
+}

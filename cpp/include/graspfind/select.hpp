@@ -35,9 +35,10 @@ using FitTest = std::function<bool(Grasp&)>;
 // select_best would; one that does not is set aside and takes neither its object's quota nor a
 // place, so the next fitting grasp of its object is chosen instead, or one beside it: a blocked
 // grasp suppresses none of the similar ones, a few millimetres over, until eight similar ones
-// have been set aside (then the rest are, untested: a bound on the tests). The places left after
-// every candidate is seen go to the set-aside ones, by score, still apart from those chosen. The
-// result: the grasps that fit, by score, then the others, by score.
+// have been set aside (then the rest are, untested), and the choice ends once eight times n_best
+// have been set aside in all: bounds on the tests, so that a frame where nothing fits costs tests
+// in proportion to n_best. The places left then go to the set-aside ones, by score, still apart
+// from those chosen. The result: the grasps that fit, by score, then the others, by score.
 std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
                                   const Similarity& similarity, int grasps_per_object, int n_best, const FitTest& fits);
 
