@@ -109,3 +109,32 @@ def test_fingers_stopped_by_a_low_neighbour_close_there_and_pass_when_deep_enoug
     required = gf.Config(min_closing_depth_m=0.01, require_clearance=True)
     dropped = gf.find_grasp(depth, camera=camera, config=required, n_best=20)
     assert not any(abs(np.cos(g.angle)) < 0.1 and g.object_id == 1 for g in dropped)
+
+
+def test_where_no_grasp_fits_the_blocked_ones_still_fill_the_list_flagged():
+    # bench/blocked_speed.py's frame: 3 cm boxes 6 mm apart, closer than a 12 mm finger. The
+    # choice tests the fingers until its bound, then fills the places with grasps that do not fit.
+    depth = np.full((240, 320), 0.6, np.float32)
+    fx, top = 208.0, 0.56
+    side, pitch = int(0.03 * fx / top), (0.036) * fx / top
+    for i in range(-3, 4):
+        for j in range(-2, 3):
+            u0, v0 = int(160 + i * pitch), int(120 + j * pitch)
+            depth[v0 : v0 + side, u0 : u0 + side] = top
+    camera = gf.Camera(fx=fx, fy=fx, cx=159.5, cy=119.5)
+    for n_best in (3, 12):
+        grasps = gf.find_grasp(depth, None, camera=camera, n_best=n_best)
+        assert len(grasps) == n_best
+        assert not any(g.clearance_passed for g in grasps)
+        assert all(g.closing_depth_m < 0.005 for g in grasps)
+        scores = [g.score for g in grasps]
+        assert scores == sorted(scores, reverse=True)
+    # The same boxes 3 cm apart: a finger fits between them, and every grasp fits.
+    wide = np.full((240, 320), 0.6, np.float32)
+    pitch = 0.06 * fx / top
+    for i in range(-2, 3):
+        for j in range(-1, 2):
+            u0, v0 = int(160 + i * pitch), int(120 + j * pitch)
+            wide[v0 : v0 + side, u0 : u0 + side] = top
+    grasps = gf.find_grasp(wide, None, camera=camera, n_best=12)
+    assert len(grasps) == 12 and all(g.clearance_passed for g in grasps)
