@@ -137,16 +137,24 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     // are tested grown by a pixel's pitch at the grasp's depth, on every pixel: a pad edge that
     // misses the last reading of a mug's handle or a capsule's flank by less than a pixel strikes it.
     const double pitch = origin.z() / camera.fx;
+    // What a finger whose inner face lies anywhere from `inner` to `outer` out from the origin
+    // covers, grown by the pitch: from..to along the closing line, half_width across it.
+    struct Sweep {
+        double from, to;
+    };
+    const auto sweep = [&](double inner, double outer) { return Sweep{inner - pitch, outer + t + pitch}; };
+    const double half_width = w / 2.0 + pitch;
 
     // Calls strike(obstacle) for each reading under either finger's path with its inner face
     // anywhere from `inner` to `outer` out from the origin: the region both fingers sweep. False
     // when a path reaches behind the camera or out of all reach (then no opening passes); stops
     // early when strike returns false.
     const auto scan = [&](double inner, double outer, const auto& strike) {
+        const Sweep swept = sweep(inner, outer);
         for (const double side : {-1.0, 1.0}) {
             Polygon corners;
-            for (const double x : {inner - pitch, outer + t + pitch}) {
-                for (const double y : {-w / 2.0 - pitch, w / 2.0 + pitch}) {
+            for (const double x : {swept.from, swept.to}) {
+                for (const double y : {-half_width, half_width}) {
                     for (const double z : {-d, d}) {
                         const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
                         if (!(p.z() > 0.0)) return false;  // the finger's path reaches behind the camera
@@ -168,9 +176,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
                 // along a ray tilted from the approach, mostly) is not, nor is one in the closing
                 // stroke between the pad and the contact, which the pad meets as it closes.
                 const double out = side * q.x();
-                if (out < inner - pitch || out > outer + t + pitch || std::abs(q.y()) > w / 2.0 + pitch || q.z() >= d) {
-                    return true;
-                }
+                if (out < swept.from || out > swept.to || std::abs(q.y()) > half_width || q.z() >= d) return true;
                 more = strike(Obstacle{out, q.z()});
                 return more;
             });
@@ -180,9 +186,10 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     };
     // How far down fingers opened to 2 * half get, among the obstacles.
     const auto depth_at = [&](const std::vector<Obstacle>& obstacles, double half) {
+        const Sweep finger = sweep(half, half);
         double free = d;
         for (const Obstacle& o : obstacles) {
-            if (o.out >= half - pitch && o.out <= half + t + pitch) free = std::min(free, o.down);
+            if (o.out >= finger.from && o.out <= finger.to) free = std::min(free, o.down);
         }
         return free;
     };

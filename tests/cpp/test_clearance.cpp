@@ -244,7 +244,6 @@ TEST(Clearance, AFlankWhoseLastReadingIsWithinAPixelOfThePadOpensThePadsPastIt) 
     // line lies between two readings), so the pads open a pixel's pitch further, no more.
     Scene s = block_and({});
     const Config config;
-    const double pitch_px = 1.0;
     paint_own_side(s, 0.001, 0.0, (px(config.clearance_margin_m) - 0.5) * kTopM / kFx);
     Candidate c = across_block(s);
     check_clearance(c, s.depth_view(), test::camera_for(s, kFx), config);
@@ -254,7 +253,7 @@ TEST(Clearance, AFlankWhoseLastReadingIsWithinAPixelOfThePadOpensThePadsPastIt) 
     static_cast<Candidate&>(posed) = c;
     attach_pose(posed, s.depth_view(), test::camera_for(s, kFx));
     const double nominal = *posed.width_m + 2.0 * config.clearance_margin_m;
-    const double pitch_m = pitch_px * kTopM / kFx;
+    const double pitch_m = kTopM / kFx;                    // a pixel at the contacts' depth
     EXPECT_GT(*c.pre_grasp_opening_m, nominal + pitch_m);  // each pad moved out by at least a pitch
     EXPECT_LE(*c.pre_grasp_opening_m, nominal + 4.0 * pitch_m);
 }

@@ -92,8 +92,8 @@ std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rg
 // The n_best best grasps of the frame, best first: select_fitting's with the clearance test, so
 // those that pass it come before those that do not, each part by score, and one that fails gives
 // its place to the next that passes (with require_clearance the failing ones are dropped before
-// scoring instead, and the rest are select_best's). With a camera each grasp also has width_m and pose (camera
-// frame). All-invalid depth gives no grasps, not an error.
+// scoring instead, and the rest are select_best's). With a camera each grasp also has width_m
+// and pose (camera frame). All-invalid depth gives no grasps, not an error.
 std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                               const Config& config, int n_best = 6);
 //! The same, with the caller's Workspace (results identical), and the explanation where asked.
