@@ -111,17 +111,22 @@ def test_fingers_stopped_by_a_low_neighbour_close_there_and_pass_when_deep_enoug
     assert not any(abs(np.cos(g.angle)) < 0.1 and g.object_id == 1 for g in dropped)
 
 
-def test_where_no_grasp_fits_the_blocked_ones_still_fill_the_list_flagged():
-    # bench/blocked_speed.py's frame: 3 cm boxes 6 mm apart, closer than a 12 mm finger. The
-    # choice tests the fingers until its bound, then fills the places with grasps that do not fit.
-    depth = np.full((240, 320), 0.6, np.float32)
-    fx, top = 208.0, 0.56
-    side, pitch = int(0.03 * fx / top), (0.036) * fx / top
-    for i in range(-3, 4):
-        for j in range(-2, 3):
+def box_grid(gap_m, half_u, half_v, fx=208.0, table_m=0.6, top_m=0.56):
+    """3 cm boxes, gap_m apart, in a (2 half_u + 1) x (2 half_v + 1) grid round a 320x240 view's
+    centre: bench/blocked_speed.py's layout at half its resolution."""
+    depth = np.full((240, 320), table_m, np.float32)
+    side, pitch = int(0.03 * fx / top_m), (0.03 + gap_m) * fx / top_m
+    for i in range(-half_u, half_u + 1):
+        for j in range(-half_v, half_v + 1):
             u0, v0 = int(160 + i * pitch), int(120 + j * pitch)
-            depth[v0 : v0 + side, u0 : u0 + side] = top
-    camera = gf.Camera(fx=fx, fy=fx, cx=159.5, cy=119.5)
+            depth[v0 : v0 + side, u0 : u0 + side] = top_m
+    return depth, gf.Camera(fx=fx, fy=fx, cx=159.5, cy=119.5)
+
+
+def test_where_no_grasp_fits_the_blocked_ones_still_fill_the_list_flagged():
+    # Boxes 6 mm apart, closer than a 12 mm finger. The choice tests the fingers until its bound,
+    # then fills the places with grasps that do not fit.
+    depth, camera = box_grid(0.006, 3, 2)
     for n_best in (3, 12):
         grasps = gf.find_grasp(depth, None, camera=camera, n_best=n_best)
         assert len(grasps) == n_best
@@ -130,11 +135,6 @@ def test_where_no_grasp_fits_the_blocked_ones_still_fill_the_list_flagged():
         scores = [g.score for g in grasps]
         assert scores == sorted(scores, reverse=True)
     # The same boxes 3 cm apart: a finger fits between them, and every grasp fits.
-    wide = np.full((240, 320), 0.6, np.float32)
-    pitch = 0.06 * fx / top
-    for i in range(-2, 3):
-        for j in range(-1, 2):
-            u0, v0 = int(160 + i * pitch), int(120 + j * pitch)
-            wide[v0 : v0 + side, u0 : u0 + side] = top
+    wide, camera = box_grid(0.03, 2, 1)
     grasps = gf.find_grasp(wide, None, camera=camera, n_best=12)
     assert len(grasps) == 12 and all(g.clearance_passed for g in grasps)
