@@ -666,6 +666,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("min_object_area_px", &Config::min_object_area_px)
         .def_readwrite("max_object_size_m", &Config::max_object_size_m, "larger regions are fixtures (bin walls)")
         .def_readwrite("max_object_size_px", &Config::max_object_size_px, "without a camera")
+        .def_readwrite("container_wall_m", &Config::container_wall_m,
+                       "how far in from a container's outer edge its walls and rim reach (floor plan)")
         .def_readwrite("max_pixels", &Config::max_pixels, "pixel budget of a frame; more is a ValueError")
         .def_readwrite("finger_pad_width_m", &Config::finger_pad_width_m, "the pad's extent across the closing line")
         .def_readwrite("finger_thickness_m", &Config::finger_thickness_m, "a finger's extent along the closing line")

@@ -92,6 +92,7 @@ class Config(metaclass=_Pybind11Type):
     min_object_area_px: int
     max_object_size_m: float
     max_object_size_px: float
+    container_wall_m: float
     max_pixels: int
     finger_pad_width_m: float
     finger_thickness_m: float

@@ -3,6 +3,9 @@
 #include "graspfind/depth.hpp"
 #include "statistics.hpp"
 
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -185,8 +188,9 @@ int ObjectRegions::grow_run(int y, int x, int region, bool again) {
 namespace {
 
 // A container's pixels while it is split (all < 0, so at() reads them as off the objects until
-// a piece takes them): its floor, and what stands in front of it on and inside its border.
-constexpr int kFloor = -2, kInFrontOnBorder = -3, kInFrontInside = -4;
+// a piece takes them): its floor, and what stands in front of it: its walls and rims (their floor
+// plan within container_wall_m of the container's outer edge) and what stands inside them.
+constexpr int kFloor = -2, kWall = -3, kInside = -4;
 
 }  // namespace
 
@@ -253,18 +257,66 @@ bool ObjectRegions::split_container(int region) {
     const Region g = regions_[static_cast<std::size_t>(region)];
     const auto floor = container_floor(g);
     if (!floor) return false;
-    for_each_pixel(g, [&](int y, int x) {
-        const bool in_front = floor->in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m);
-        state_(y, x) = !in_front ? kFloor : touches_outside(y, x) ? kInFrontOnBorder : kInFrontInside;
-    });
-    // touches_outside reads only -1: the marks above leave its answers as they were.
+    mark_walls(g, *floor, *floor->normal(*camera_));  // container_floor found the normal
     for_each_pixel(g, [&](int y, int x) {
         const int s = state_(y, x);
-        if (s != kInFrontOnBorder && s != kInFrontInside) return;
+        if (s != kWall && s != kInside) return;
         regions_.push_back(Region{});
         flood_piece(y * state_.cols + x, static_cast<int>(regions_.size()) - 1);
     });
     return true;
+}
+
+// Marks the container's pixels kFloor, kWall or kInside. A wall stands on the container's outline
+// and rises square to its floor, so wherever the camera sees it from (its rim, its inner face at a
+// grazing angle), its points lie over a strip of the floor plan as wide as the wall: within
+// container_wall_m of the plan's outer edge, which the pixels on the region's border (touching the
+// outside) trace. An object leaning on a wall touches its inner face in the image, with no depth
+// step between them; in the plan it stands inside the strip, and only the part of it within the
+// strip goes to the wall. The plan's distances come from cv::distanceTransform over a raster of it
+// (cells of container_wall_m / 8, coarser where the plan is larger than 512 cells across).
+void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const Eigen::Vector3d& normal) {
+    // The plan's axes: two unit vectors square to the floor's normal.
+    const Eigen::Vector3d e1 = normal.unitOrthogonal(), e2 = normal.cross(e1);
+    const int cols = state_.cols;
+    plan_.clear();
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    bool outline = false;
+    for_each_pixel(g, [&](int y, int x) {
+        const double z = depth_.at(y, x);
+        if (!floor.in_front(x, y, z, config_->foreground_min_height_m)) {
+            state_(y, x) = kFloor;
+            return;
+        }
+        const Eigen::Vector3d p = camera_->backproject(x, y, z);
+        const Eigen::Vector2d at(e1.dot(p), e2.dot(p));
+        const bool on_border = touches_outside(y, x);
+        plan_.push_back({y * cols + x, at, on_border});
+        lo = lo.cwiseMin(at);
+        hi = hi.cwiseMax(at);
+        outline = outline || on_border;
+    });
+    // touches_outside reads only -1: the kFloor marks above leave its answers as they were.
+    if (plan_.empty()) return;
+    const double wall = config_->container_wall_m;
+    const Eigen::Vector2d span = hi - lo;
+    const double cell = std::max(wall / 8.0, std::max(span.x(), span.y()) / 512.0);
+    const auto cell_of = [&](const Eigen::Vector2d& at) {
+        return cv::Point(static_cast<int>((at.x() - lo.x()) / cell), static_cast<int>((at.y() - lo.y()) / cell));
+    };
+    const cv::Point last = cell_of(hi);
+    plan_raster_.create(last.y + 1, last.x + 1);
+    plan_raster_.setTo(255);
+    for (const PlanPoint& q : plan_)
+        if (q.on_border) plan_raster_(cell_of(q.at)) = 0;
+    int* state = state_.ptr<int>(0);  // continuous: created by reset
+    if (!outline) {
+        for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
+        return;
+    }
+    cv::distanceTransform(plan_raster_, plan_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    for (const PlanPoint& q : plan_)
+        state[q.pixel] = plan_distance_(cell_of(q.at)) * cell <= wall ? kWall : kInside;
 }
 
 // Whether two 4-neighbours of the region lie across a depth step (across_step). Every region is
@@ -365,11 +417,11 @@ bool ObjectRegions::larger_than_an_object(int region, double depth_m) const {
     return extent > config_->max_object_size_px;
 }
 
-// An 8-connected piece of a container in front of its floor (its marks kInFront*), from pixel
-// `start`; a piece with a pixel on the container's border is a fixture. A piece does not grow
-// across a depth step (across_step), as no region does: seen from the side, an object stands in
-// front of the far wall, beside it in the image but not touching it. Its pixels lie in the
-// container's runs, which reset clears.
+// An 8-connected piece of a container in front of its floor, from pixel `start`: of its walls
+// (kWall), a fixture, or of what stands inside them (kInside); a piece holds only pixels of its
+// start's mark. A piece does not grow across a depth step (across_step), as no region does: seen
+// from the side, an object stands in front of the far wall, beside it in the image but not
+// touching it. Its pixels lie in the container's runs, which reset clears.
 void ObjectRegions::flood_piece(int start, int region) {
     const int rows = state_.rows, cols = state_.cols;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
@@ -377,8 +429,9 @@ void ObjectRegions::flood_piece(int start, int region) {
     out.first_pixel = start;
     out.first_row = out.last_row = start / cols;
     out.first_col = out.last_col = start % cols;
+    const int mark = state[start];
+    out.fixture = mark == kWall;
     const auto take = [&](int i) {
-        out.fixture = out.fixture || state[i] == kInFrontOnBorder;
         state[i] = region;
         stack_.push_back(i);
     };
@@ -396,8 +449,7 @@ void ObjectRegions::flood_piece(int start, int region) {
         out.last_col = std::max(out.last_col, x);
         for (int ny = std::max(0, y - 1); ny <= std::min(rows - 1, y + 1); ++ny) {
             for (int nx = std::max(0, x - 1); nx <= std::min(cols - 1, x + 1); ++nx) {
-                const int s = state[ny * cols + nx];
-                if ((s == kInFrontOnBorder || s == kInFrontInside) && !across_step(y, x, ny, nx)) {
+                if (state[ny * cols + nx] == mark && !across_step(y, x, ny, nx)) {
                     take(ny * cols + nx);
                 }
             }

@@ -120,6 +120,7 @@ void validate(const Config& c) {
     require(c.min_object_area_px >= 1, "min_object_area_px", "at least 1", c.min_object_area_px);
     require(positive(c.max_object_size_m), "max_object_size_m", "positive and finite", c.max_object_size_m);
     require(positive(c.max_object_size_px), "max_object_size_px", "positive and finite", c.max_object_size_px);
+    require(positive(c.container_wall_m), "container_wall_m", "positive and finite", c.container_wall_m);
     require(c.max_pixels >= 1, "max_pixels", "at least 1", c.max_pixels);
     // The gripper: a pad wider than the opening, a finger of no thickness or a closing depth of
     // zero describe no gripper that fits anything.

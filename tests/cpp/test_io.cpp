@@ -758,6 +758,7 @@ Config unusual_config() {
     c.min_object_area_px = 40;
     c.max_object_size_m = 0.5;
     c.max_object_size_px = 300.0;
+    c.container_wall_m = 0.03;
     c.max_pixels = 1'000'000;
     c.finger_pad_width_m = 0.03;
     c.finger_thickness_m = 0.01;
@@ -792,7 +793,7 @@ TEST(ConfigJson, WritesEveryFieldByItsCppName) {
     EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
     EXPECT_EQ(j.at("grasps_per_object"), 2);
     EXPECT_EQ(j.at("max_pixels"), 50'000'000);
-    EXPECT_EQ(j.size(), 36u);  // every field of Config: update with it
+    EXPECT_EQ(j.size(), 37u);  // every field of Config: update with it
 }
 
 TEST(ConfigJson, MissingKeysKeepTheDefaults) {

@@ -171,6 +171,8 @@ TEST(FindGrasp, GraspsEveryBoxInABinAndNoWall) {
 // Seen from the side, an object stands in front of the far wall: beside it in the image, with a
 // step in depth between them. Here a box 2 cm high lies against a wall 9 cm high: its top is 5 cm
 // below the rim, more than a depth edge, so it is a piece of its own, an object, and the wall is not.
+// (In this frame's perspective the box's top reaches 1.5-3.8 cm in from the rim's outer edge on the
+// floor plan: the box is asked about 30 px in from the wall, 2.7 cm, past container_wall_m.)
 TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
     BinOnTable bin;
     const int wall_inner_u = BinOnTable::kU0 + BinOnTable::kWallPx;
@@ -182,7 +184,7 @@ TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
     const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
     ObjectRegions objects;
     objects.reset(depth, no_rgb, config, table, bin.camera());
-    const int box = objects.at(200, wall_inner_u + 20), wall = objects.at(200, wall_inner_u - 2);
+    const int box = objects.at(200, wall_inner_u + 30), wall = objects.at(200, wall_inner_u - 2);
     ASSERT_GT(box, 0);
     ASSERT_GT(wall, 0);
     EXPECT_NE(box, wall);

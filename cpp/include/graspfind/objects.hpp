@@ -133,6 +133,7 @@ private:
     int readings_across_step(float z0, float z1) const {
         return has_reading(z0) & has_reading(z1) & static_cast<int>(std::abs(z1 - z0) > max_step_m_);
     }
+    void mark_walls(const Region& g, const SupportPlane& floor, const Eigen::Vector3d& normal);
     void flood_piece(int start, int region);
     template <class PixelFn>
     void for_each_pixel(const Region& g, PixelFn&& fn) const;
@@ -154,6 +155,15 @@ private:
     std::vector<PlaneSample> samples_;  // a region's grid samples, for its floor
     std::vector<int> region_runs_;      // a region's runs while split_at_steps floods it again
     std::vector<double> depths_;        // a region's depths, for their median
+    // A container's pixels in front of its floor, on its floor plan (mark_walls).
+    struct PlanPoint {
+        int pixel;
+        Eigen::Vector2d at;  // metres along the plan's two axes
+        bool on_border;      // touches the outside: the plan's outer edge
+    };
+    std::vector<PlanPoint> plan_;
+    cv::Mat1b plan_raster_;    // 0 where the outer edge lies, else 255
+    cv::Mat1f plan_distance_;  // cells from the outer edge
 };
 
 //! The object test, checked: color needs an RGB image (std::invalid_argument naming rgb).

@@ -143,6 +143,10 @@ struct Config {
     // and not a tote's rim (40-60 cm).
     double max_object_size_m = 0.4;
     double max_object_size_px = 360.0;  //!< without a camera (4 x max_opening_px)
+    // How far in from a container's outer edge its walls and rim reach, on its floor plan: the
+    // wall's thickness with its lip. What stands further in is the container's contents, even
+    // where it leans on a wall (objects.hpp). Plastic totes and bins: walls of 3-10 mm.
+    double container_wall_m = 0.02;
     // limits
     int max_pixels =
         50'000'000;  //!< pixel budget of a frame (and of a file's declared size): covers every depth camera

@@ -199,6 +199,7 @@ const std::vector<std::pair<const char*, double Config::*>>& double_fields() {
         {"clearance_margin_px", &Config::clearance_margin_px},
         {"max_object_size_m", &Config::max_object_size_m},
         {"max_object_size_px", &Config::max_object_size_px},
+        {"container_wall_m", &Config::container_wall_m},
     };
     return fields;
 }
