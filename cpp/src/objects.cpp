@@ -315,8 +315,7 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
         return;
     }
     cv::distanceTransform(plan_raster_, plan_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-    for (const PlanPoint& q : plan_)
-        state[q.pixel] = plan_distance_(cell_of(q.at)) * cell <= wall ? kWall : kInside;
+    for (const PlanPoint& q : plan_) state[q.pixel] = plan_distance_(cell_of(q.at)) * cell <= wall ? kWall : kInside;
 }
 
 // Whether two 4-neighbours of the region lie across a depth step (across_step). Every region is

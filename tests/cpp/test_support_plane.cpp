@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <vector>
 
@@ -190,6 +191,98 @@ TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
     EXPECT_NE(box, wall);
     EXPECT_FALSE(objects.fixture(box));
     EXPECT_TRUE(objects.fixture(wall));
+}
+
+// Axis-aligned boxes in the camera frame (X right, Y down, Z ahead), ray-cast: the depth at (u, v)
+// is the nearest box the pixel's ray meets (the slab method; the ray's Z component is 1, so its
+// parameter is the depth), 0 where it meets none.
+struct CameraBox {
+    Eigen::Vector3d lo, hi;
+};
+
+double cast(const std::vector<CameraBox>& boxes, const Camera& camera, int u, int v) {
+    const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+    double nearest = INFINITY;
+    for (const CameraBox& b : boxes) {
+        double t0 = 0.0, t1 = INFINITY;
+        for (int k = 0; k < 3; ++k) {
+            if (ray[k] == 0.0) {
+                if (b.lo[k] > 0.0 || b.hi[k] < 0.0) t0 = INFINITY;
+                continue;
+            }
+            const double a = b.lo[k] / ray[k], c = b.hi[k] / ray[k];
+            t0 = std::max(t0, std::min(a, c));
+            t1 = std::min(t1, std::max(a, c));
+        }
+        if (t0 <= t1) nearest = std::min(nearest, t0);
+    }
+    return std::isfinite(nearest) ? nearest : 0.0;
+}
+
+// A bin whose walls rise square to its floor, seen from above, so that the camera sees the inner
+// faces of its left and right walls at a slant. A box 3 cm high stands on the floor against the left
+// wall: in the image its top runs into the wall's inner face with no depth step (0.55 m against
+// 0.549 m where they meet). On the floor plan the box stands inside the wall's 1 cm: it is an
+// object, the walls a fixture, and the box gets grasps.
+struct BoxAgainstABinWall {
+    static constexpr double kRimM = 0.51, kFloorM = 0.58, kWallM = 0.01;
+    const Camera camera{500.0, 500.0, 319.5, 239.5};  // the table shows all round: the frame's support
+    std::vector<CameraBox> boxes{
+        {{-1.0, -1.0, kTableM}, {1.0, 1.0, kTableM + 0.1}},  // the table
+        {{-0.18, -0.12, kFloorM}, {0.18, 0.12, kTableM}},    // the bin's floor
+        {{-0.18, -0.12, kRimM}, {-0.18 + kWallM, 0.12, kFloorM}},
+        {{0.18 - kWallM, -0.12, kRimM}, {0.18, 0.12, kFloorM}},
+        {{-0.18, -0.12, kRimM}, {0.18, -0.12 + kWallM, kFloorM}},
+        {{-0.18, 0.12 - kWallM, kRimM}, {0.18, 0.12, kFloorM}},
+        {{-0.18 + kWallM, -0.03, 0.55}, {-0.12, 0.03, kFloorM}},  // the box, 5 x 6 cm, against the left wall
+    };
+    Frame frame{480, 640, [this](int u, int v) { return cast(boxes, camera, u, v); }};
+    struct Pixel {
+        int x, y;
+    };
+    // The pixel of a point in the camera frame.
+    Pixel pixel(double x, double y, double z) const {
+        return {static_cast<int>(std::lround(camera.cx + camera.fx * x / z)),
+                static_cast<int>(std::lround(camera.cy + camera.fy * y / z))};
+    }
+};
+
+TEST(ObjectRegions, SplitAContainerOnItsFloorPlanSoAnObjectLeaningOnAWallIsNoWall) {
+    const BoxAgainstABinWall bin;
+    const auto box_top = bin.pixel(-0.145, 0.0, 0.55), rim = bin.pixel(-0.175, 0.0, BoxAgainstABinWall::kRimM);
+    const auto inner_face = bin.pixel(-0.17, 0.05, 0.545);  // above the floor, beside the box
+    const auto where_they_meet = bin.pixel(-0.17, 0.0, 0.55);
+    ASSERT_NEAR(bin.frame.depth[static_cast<std::size_t>(inner_face.y * bin.frame.cols + inner_face.x)], 0.545, 2e-3);
+    // No depth step between the box's top and the wall's face beside it.
+    const float meet =
+        bin.frame.depth[static_cast<std::size_t>(where_they_meet.y * bin.frame.cols + where_they_meet.x)];
+    const float wall_beside =
+        bin.frame.depth[static_cast<std::size_t>(where_they_meet.y * bin.frame.cols + where_they_meet.x - 1)];
+    ASSERT_LT(std::abs(meet - wall_beside), 0.005);
+    const Config config;
+    const DepthView depth = bin.frame.view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    ObjectRegions objects;
+    objects.reset(depth, no_rgb, config, table, bin.camera);
+    const int box = objects.at(box_top.y, box_top.x), wall = objects.at(rim.y, rim.x);
+    ASSERT_GT(box, 0);
+    ASSERT_GT(wall, 0);
+    EXPECT_NE(box, wall);
+    EXPECT_FALSE(objects.fixture(box));
+    EXPECT_TRUE(objects.fixture(wall));
+    EXPECT_EQ(objects.at(inner_face.y, inner_face.x), wall);
+
+    Workspace workspace;
+    const auto grasps = find_grasp(depth, no_rgb, bin.camera, config, 6, workspace);
+    ASSERT_FALSE(grasps.empty());
+    for (const Grasp& g : grasps) {
+        ASSERT_TRUE(g.pose);
+        const Eigen::Vector3d at = g.pose->block<3, 1>(0, 3);
+        EXPECT_TRUE(at.x() > -0.17 && at.x() < -0.12 && std::abs(at.y()) < 0.03)
+            << "a grasp off the box at " << at.transpose();
+    }
 }
 
 // A slab larger than an object, with a box on it: its top is parallel to the table and holds the
