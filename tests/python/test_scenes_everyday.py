@@ -150,6 +150,25 @@ def test_find_grasp_returns_grasps_on_the_objects_of_every_kind(view, kind):
         assert grasps and on == len(grasps), (seed, on, len(grasps))
 
 
+def test_every_object_in_the_bin_gets_candidates_where_it_leans_on_a_wall():
+    # Objects in the bin rest against its walls, whose inner faces the camera sees at a slant: an
+    # object's top runs into a wall's face with no depth step. On the bin's floor plan the object
+    # stands inside the wall (container_wall_m), so it is an object of its own, not the wall's
+    # fixture. Every object that shows 1500 pixels or more gets candidates on its mask; before
+    # the floor plan, 5 of these 10 got none (seed 0's two cylinders, seed 1's second bowl,
+    # seed 2's upright and first lying cylinder), their candidates all "on a fixture".
+    for seed in SEEDS:
+        frame = frames("bin", seed)["qhigh"]
+        candidates = gf.find_candidates(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera())
+        masks = object_masks(frame)
+        for obj in frame.objects:
+            mask = masks[obj.body_id]
+            if mask.sum() < 1500:
+                continue
+            on = sum(bool(mask[int(round(c.center[1])), int(round(c.center[0]))]) for c in candidates)
+            assert on > 0, (seed, obj.name)
+
+
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():
     assert all(grasps_on_objects(frames(kind, 0)["fixed70"])[0] for kind in ("flush", "upright", "bottles_cans"))
 
