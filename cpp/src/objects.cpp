@@ -241,10 +241,13 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0);
     const auto normal = floor.normal(*camera_);
     if (!normal || std::abs(normal->dot(*support_normal_)) < std::cos(config_->max_surface_slope)) return std::nullopt;
-    // Enclosed: at most half of the region's border with the outside is floor.
+    // Enclosed: at most half of the region's border with the outside is floor. Each pixel's answer
+    // is kept, in for_each_pixel's order, for mark_walls.
     long long border = 0, floor_border = 0;
+    on_border_.clear();
     for_each_pixel(g, [&](int y, int x) {
-        if (!touches_outside(y, x)) return;
+        on_border_.push_back(touches_outside(y, x));
+        if (!on_border_.back()) return;
         ++border;
         floor_border += floor.in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m) ? 0 : 1;
     });
@@ -282,7 +285,9 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     plan_.clear();
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
     bool outline = false;
+    std::size_t k = 0;  // the pixel's place in on_border_ (container_floor's answers)
     for_each_pixel(g, [&](int y, int x) {
+        const bool on_border = on_border_[k++];
         const double z = depth_.at(y, x);
         if (!floor.in_front(x, y, z, config_->foreground_min_height_m)) {
             state_(y, x) = kFloor;
@@ -290,13 +295,11 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
         }
         const Eigen::Vector3d p = camera_->backproject(x, y, z);
         const Eigen::Vector2d at(e1.dot(p), e2.dot(p));
-        const bool on_border = touches_outside(y, x);
         plan_.push_back({y * cols + x, at, on_border});
         lo = lo.cwiseMin(at);
         hi = hi.cwiseMax(at);
         outline = outline || on_border;
     });
-    // touches_outside reads only -1: the kFloor marks above leave its answers as they were.
     if (plan_.empty()) return;
     const double wall = config_->container_wall_m;
     const Eigen::Vector2d span = hi - lo;

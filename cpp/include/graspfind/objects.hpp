@@ -162,6 +162,7 @@ private:
         bool on_border;      // touches the outside: the plan's outer edge
     };
     std::vector<PlanPoint> plan_;
+    std::vector<bool> on_border_;  // touches_outside of a container's pixels, in for_each_pixel's order
     cv::Mat1b plan_raster_;    // 0 where the outer edge lies, else 255
     cv::Mat1f plan_distance_;  // cells from the outer edge
 };
