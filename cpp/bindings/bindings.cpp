@@ -524,6 +524,31 @@ void check_frame(std::size_t i, Check check) {
     }
 }
 
+// find_grasp and find_grasp_explained: the arguments checked (depth in metres or uint16 with its
+// scale, a pose only with a camera), the search run without the GIL, world poses attached where
+// camera_pose is given, and each stage explained where `explanation` is given.
+std::vector<Grasp> find_grasp_checked(const py::array& depth, const py::object& rgb,
+                                      const std::optional<Camera>& camera, const std::optional<Config>& config,
+                                      int n_best, const py::object& camera_pose,
+                                      const std::optional<double>& depth_scale, Explanation* explanation) {
+    const Config cfg = config_or_default(config);
+    MetricDepth d = metric_depth(depth, depth_scale, cfg);
+    const RgbView c = rgb_view(rgb);
+    std::optional<Eigen::Matrix4d> to_world;
+    if (!camera_pose.is_none()) {
+        if (!camera) throw py::value_error("camera_pose: needs a camera (the poses come from it)");
+        to_world = matrix4_of(camera_pose, "camera_pose");
+    }
+    std::vector<Grasp> grasps;
+    {
+        py::gil_scoped_release release;  // only core work inside: no py:: objects
+        d.convert();
+        grasps = find_grasp(d.view, c, camera, cfg, n_best, thread_workspace(), explanation);
+        if (to_world) attach_world_poses(grasps, *to_world);
+    }
+    return grasps;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(graspfind_cpp, m) {
@@ -824,22 +849,7 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         [](const py::array& depth, const py::object& rgb, const std::optional<Camera>& camera,
            const std::optional<Config>& config, int n_best, const py::object& camera_pose,
            const std::optional<double>& depth_scale) {
-            const Config cfg = config_or_default(config);
-            MetricDepth d = metric_depth(depth, depth_scale, cfg);
-            const RgbView c = rgb_view(rgb);
-            std::optional<Eigen::Matrix4d> to_world;
-            if (!camera_pose.is_none()) {
-                if (!camera) throw py::value_error("camera_pose: needs a camera (the poses come from it)");
-                to_world = matrix4_of(camera_pose, "camera_pose");
-            }
-            std::vector<Grasp> grasps;
-            {
-                py::gil_scoped_release release;  // only core work inside: no py:: objects
-                d.convert();
-                grasps = find_grasp(d.view, c, camera, cfg, n_best);
-                if (to_world) attach_world_poses(grasps, *to_world);
-            }
-            return grasps;
+            return find_grasp_checked(depth, rgb, camera, config, n_best, camera_pose, depth_scale, nullptr);
         },
         "depth"_a, "rgb"_a = py::none(), "camera"_a = py::none(), "config"_a = py::none(), "n_best"_a = 6,
         "camera_pose"_a = py::none(), "depth_scale"_a = py::none(),
@@ -980,22 +990,18 @@ PYBIND11_MODULE(graspfind_cpp, m) {
     m.def(
         "find_grasp_explained",
         [](const py::array& depth, const py::object& rgb, const std::optional<Camera>& camera,
-           const std::optional<Config>& config, int n_best) {
-            const DepthView d = depth_view(depth);
-            const RgbView c = rgb_view(rgb);
-            const Config cfg = config_or_default(config);
-            std::vector<Grasp> grasps;
+           const std::optional<Config>& config, int n_best, const py::object& camera_pose,
+           const std::optional<double>& depth_scale) {
             Explanation explanation;
-            {
-                py::gil_scoped_release release;  // only core work inside: no py:: objects
-                grasps = find_grasp(d, c, camera, cfg, n_best, thread_workspace(), &explanation);
-            }
-            return py::make_tuple(grasps, explanation);
+            auto grasps =
+                find_grasp_checked(depth, rgb, camera, config, n_best, camera_pose, depth_scale, &explanation);
+            return py::make_tuple(std::move(grasps), explanation);
         },
         "depth"_a, "rgb"_a = py::none(), "camera"_a = py::none(), "config"_a = py::none(), "n_best"_a = 6,
+        "camera_pose"_a = py::none(), "depth_scale"_a = py::none(),
         doc("(grasps, explanation): find_grasp's grasps and an Explanation of each stage's counts, the "
             "search's rejections by test and the estimated noise (print it to read it).",
-            {kDepthDoc, kRgbDoc, kCameraDoc, kConfigDoc, kNBestDoc})
+            {kMetricDepthDoc, kRgbDoc, kCameraDoc, kConfigDoc, kNBestDoc, kCameraPoseDoc, kDepthScaleDoc})
             .c_str());
 
     m.def(

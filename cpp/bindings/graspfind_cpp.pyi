@@ -279,11 +279,13 @@ def find_grasp_batch(
     threads: int = 1,
 ) -> list[list[Grasp]]: ...
 def find_grasp_explained(
-    depth: npt.NDArray[np.floating[Any]],
+    depth: npt.NDArray[np.floating[Any]] | npt.NDArray[np.uint16],
     rgb: npt.NDArray[np.uint8] | None = None,
     camera: Camera | None = None,
     config: Config | None = None,
     n_best: int = 6,
+    camera_pose: npt.ArrayLike | None = None,
+    depth_scale: float | None = None,
 ) -> tuple[list[Grasp], Explanation]: ...
 def grasps_to_array(grasps: Sequence[Grasp]) -> npt.NDArray[np.float64]: ...
 def grasps_to_json(

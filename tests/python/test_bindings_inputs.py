@@ -303,6 +303,24 @@ def test_uint16_depth_with_a_scale_is_the_float32_metres_it_stands_for():
     assert [c.center for c in candidates] == [c.center for c in gf.find_candidates(metres, camera=camera)]
 
 
+def test_find_grasp_explained_takes_what_find_grasp_takes_and_gives_its_grasps():
+    # uint16 depth with its scale, and a camera pose: the grasps are find_grasp's, world poses too.
+    units, camera = millimetre_frame()
+    pose = np.eye(4)
+    pose[:3, 3] = (0.1, -0.2, 0.9)
+    kwargs = {"camera": camera, "camera_pose": pose, "depth_scale": 0.001}
+    grasps, explanation = gf.find_grasp_explained(units, **kwargs)
+    expected = gf.find_grasp(units, **kwargs)
+    assert len(expected) > 0 and explanation.grasps == len(expected)
+    np.testing.assert_array_equal(gf.grasps_to_array(grasps), gf.grasps_to_array(expected))
+    np.testing.assert_array_equal([g.pose_world for g in grasps], [g.pose_world for g in expected])
+    for call in (gf.find_grasp, gf.find_grasp_explained):
+        with pytest.raises(ValueError, match=r"depth: uint16 depth needs depth_scale"):
+            call(units, camera=camera)
+        with pytest.raises(ValueError, match="camera_pose: needs a camera"):
+            call(units, camera_pose=pose, depth_scale=0.001)
+
+
 def test_tenths_of_a_millimetre_with_their_scale_find_what_millimetres_find():
     mm, camera = millimetre_frame(0.001)
     tenths, _ = millimetre_frame(0.0001)
