@@ -274,31 +274,31 @@ bool ObjectRegions::split_container(int region) {
 // and rises square to its floor, so wherever the camera sees it from (its rim, its inner face at a
 // grazing angle), its points lie over a strip of the floor plan as wide as the wall: within
 // container_wall_m of the plan's outer edge, which the pixels on the region's border (touching the
-// outside) trace. An object leaning on a wall touches its inner face in the image, with no depth
-// step between them; in the plan it stands inside the strip, and only the part of it within the
-// strip goes to the wall. The plan's distances come from cv::distanceTransform over a raster of it
-// (cells of container_wall_m / 8, coarser where the plan is larger than 512 cells across).
+// outside) trace, at any height: seen from the side, the foot of a wall's outer face lies level
+// with the floor, and is the outline there. An object leaning on a wall touches its inner face in the image, with no
+// depth step between them; in the plan it stands inside the strip, and only the part of it within the strip goes to the
+// wall. The plan's distances come from cv::distanceTransform over a raster of it (cells of container_wall_m / 8,
+// coarser where the plan is larger than 512 cells across).
 void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const Eigen::Vector3d& normal) {
     // The plan's axes: two unit vectors square to the floor's normal.
     const Eigen::Vector3d e1 = normal.unitOrthogonal(), e2 = normal.cross(e1);
     const int cols = state_.cols;
     plan_.clear();
+    outline_.clear();
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-    bool outline = false;
     std::size_t k = 0;  // the pixel's place in on_border_ (container_floor's answers)
     for_each_pixel(g, [&](int y, int x) {
         const bool on_border = on_border_[k++];
         const double z = depth_.at(y, x);
-        if (!floor.in_front(x, y, z, config_->foreground_min_height_m)) {
-            state_(y, x) = kFloor;
-            return;
-        }
+        const bool in_front = floor.in_front(x, y, z, config_->foreground_min_height_m);
+        if (!in_front) state_(y, x) = kFloor;
+        if (!in_front && !on_border) return;
         const Eigen::Vector3d p = camera_->backproject(x, y, z);
         const Eigen::Vector2d at(e1.dot(p), e2.dot(p));
-        plan_.push_back({y * cols + x, at, on_border});
+        if (in_front) plan_.push_back({y * cols + x, at});
+        if (on_border) outline_.push_back(at);
         lo = lo.cwiseMin(at);
         hi = hi.cwiseMax(at);
-        outline = outline || on_border;
     });
     if (plan_.empty()) return;
     const double wall = config_->container_wall_m;
@@ -310,10 +310,9 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     const cv::Point last = cell_of(hi);
     plan_raster_.create(last.y + 1, last.x + 1);
     plan_raster_.setTo(255);
-    for (const PlanPoint& q : plan_)
-        if (q.on_border) plan_raster_(cell_of(q.at)) = 0;
+    for (const Eigen::Vector2d& at : outline_) plan_raster_(cell_of(at)) = 0;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
-    if (!outline) {
+    if (outline_.empty()) {
         for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
         return;
     }

@@ -159,12 +159,12 @@ private:
     struct PlanPoint {
         int pixel;
         Eigen::Vector2d at;  // metres along the plan's two axes
-        bool on_border;      // touches the outside: the plan's outer edge
     };
     std::vector<PlanPoint> plan_;
-    std::vector<bool> on_border_;  // touches_outside of a container's pixels, in for_each_pixel's order
-    cv::Mat1b plan_raster_;    // 0 where the outer edge lies, else 255
-    cv::Mat1f plan_distance_;  // cells from the outer edge
+    std::vector<Eigen::Vector2d> outline_;  // its border pixels (touching the outside) on the plan
+    std::vector<bool> on_border_;           // touches_outside of a container's pixels, in for_each_pixel's order
+    cv::Mat1b plan_raster_;                 // 0 where the outer edge lies, else 255
+    cv::Mat1f plan_distance_;               // cells from the outer edge
 };
 
 //! The object test, checked: color needs an RGB image (std::invalid_argument naming rgb).
