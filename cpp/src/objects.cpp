@@ -301,8 +301,13 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
         hi = hi.cwiseMax(at);
     });
     if (plan_.empty()) return;
+    int* state = state_.ptr<int>(0);  // continuous: created by reset
     const double wall = config_->container_wall_m;
     const Eigen::Vector2d span = hi - lo;
+    if (!std::isfinite(span.x()) || !std::isfinite(span.y())) {  // points beyond double's range: no plan
+        for (const PlanPoint& q : plan_) state[q.pixel] = kWall;
+        return;
+    }
     const double cell = std::max(wall / 8.0, std::max(span.x(), span.y()) / 512.0);
     const auto cell_of = [&](const Eigen::Vector2d& at) {
         return cv::Point(static_cast<int>((at.x() - lo.x()) / cell), static_cast<int>((at.y() - lo.y()) / cell));
@@ -311,7 +316,6 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     plan_raster_.create(last.y + 1, last.x + 1);
     plan_raster_.setTo(255);
     for (const Eigen::Vector2d& at : outline_) plan_raster_(cell_of(at)) = 0;
-    int* state = state_.ptr<int>(0);  // continuous: created by reset
     if (outline_.empty()) {
         for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
         return;
