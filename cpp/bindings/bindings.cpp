@@ -206,7 +206,12 @@ void bind_explanation(py::module_& m) {
         .def_readonly("foreground_min_height_m", &Explanation::foreground_min_height_m)
         .def_readonly("clearance_margin_m", &Explanation::clearance_margin_m,
                       "the fingers' margin a side as used: the config's, plus a sensor's blended band")
-        .def_readonly("clearance_rejected", &Explanation::clearance_rejected)
+        .def_readonly("clearance_rejected", &Explanation::clearance_rejected,
+                      "candidates dropped before scoring, the fingers not fitting (require_clearance)")
+        .def_readonly("clearance_tested", &Explanation::clearance_tested,
+                      "candidates whose fingers were tested as the grasps were chosen (require_clearance off)")
+        .def_readonly("clearance_failed", &Explanation::clearance_failed,
+                      "of those, the ones that did not fit: each gave its place to the next")
         .def_readonly("objects", &Explanation::objects)
         .def_readonly("grasps", &Explanation::grasps)
         .def_property_readonly(

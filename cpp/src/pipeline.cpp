@@ -246,10 +246,17 @@ std::vector<Grasp> find_grasp(const DepthView& depth, const RgbView& rgb, const 
         // from rim to base, a finger on a neighbour) is the worse grasp whatever its support; the
         // next one that fits takes its place and its object's quota. None is dropped (that is
         // require_clearance's): where too few fit, those that do not fill the list after them.
+        int tested = 0, failed = 0;
         grasps = select_fitting(candidates, scores, similarity, config.grasps_per_object, n_best, [&](Grasp& g) {
             check_clearance(g, frame.depth, camera, fingers, down);
+            ++tested;
+            failed += g.clearance_passed ? 0 : 1;
             return g.clearance_passed;
         });
+        if (explanation) {
+            explanation->clearance_tested = tested;
+            explanation->clearance_failed = failed;
+        }
     }
     if (camera) {
         // The pose from the depth the search read: filled and smoothed where it was conditioned.
@@ -296,7 +303,12 @@ std::string Explanation::summary() const {
     for (const auto& [name, count] : rejections) {
         if (count > 0) s << " " << name << " " << count << ";";
     }
-    s << "\nclearance: " << clearance_rejected << " candidates dropped, the fingers would not fit";
+    if (clearance_tested > 0) {
+        s << "\nclearance: " << clearance_tested << " candidates' fingers tested as the grasps were chosen; "
+          << clearance_failed << " did not fit and gave their place";
+    } else {
+        s << "\nclearance: " << clearance_rejected << " candidates dropped, the fingers would not fit";
+    }
     s << "\nobjects: " << objects << ", grasps: " << grasps;
     if (!emptied_by().empty()) s << " (emptied by the " << emptied_by() << " stage)";
     return s.str();

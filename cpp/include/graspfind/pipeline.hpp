@@ -69,6 +69,10 @@ struct Explanation {
     double clearance_margin_m = 0.0;  //!< as used: the config's, plus a sensor's blended band (find_grasp)
     SearchCounts search;
     int clearance_rejected = 0;  //!< candidates whose fingers would not fit (when require_clearance)
+    // Without require_clearance, the candidates whose fingers were tested as the grasps were chosen
+    // (select_fitting), and how many of them did not fit: each gave its place to the next.
+    int clearance_tested = 0;
+    int clearance_failed = 0;
     int objects = 0;             //!< distinct objects among the candidates
     int grasps = 0;
     //! The stage that left nothing ("depth", "edges", "search"), or "" where grasps were found.
