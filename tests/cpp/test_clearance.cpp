@@ -415,10 +415,9 @@ TEST(Clearance, FindGraspDropsBlockedCandidatesOnlyWhenRequired) {
     // Tested as chosen: every grasp returned that does not fit was set aside first, and more were
     // tested than fit.
     EXPECT_GE(reported.clearance_failed, blocked);
-    EXPECT_GE(reported.clearance_tested, static_cast<int>(grasps.size()) - static_cast<int>(blocked) +
-                                             reported.clearance_failed);
-    EXPECT_NE(reported.summary().find(std::to_string(reported.clearance_failed) + " did not fit"),
-              std::string::npos);
+    EXPECT_GE(reported.clearance_tested,
+              static_cast<int>(grasps.size()) - static_cast<int>(blocked) + reported.clearance_failed);
+    EXPECT_NE(reported.summary().find(std::to_string(reported.clearance_failed) + " did not fit"), std::string::npos);
     wide.require_clearance = true;
     const auto kept = find_grasp(s.depth_view(), s.rgb_view(), camera, wide, 50, thread_workspace(), &required);
     EXPECT_GT(required.clearance_rejected, 0);

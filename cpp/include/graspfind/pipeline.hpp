@@ -73,7 +73,7 @@ struct Explanation {
     // (select_fitting), and how many of them did not fit: each gave its place to the next.
     int clearance_tested = 0;
     int clearance_failed = 0;
-    int objects = 0;             //!< distinct objects among the candidates
+    int objects = 0;  //!< distinct objects among the candidates
     int grasps = 0;
     //! The stage that left nothing ("depth", "edges", "search"), or "" where grasps were found.
     std::string emptied_by() const;
