@@ -6,6 +6,7 @@
 
 #include "scenes.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -193,24 +194,28 @@ TEST(ObjectRegions, SplitAContainerAtDepthEdgesSoAnObjectBesideAWallIsNoWall) {
     EXPECT_TRUE(objects.fixture(wall));
 }
 
-// Axis-aligned boxes in the camera frame (X right, Y down, Z ahead), ray-cast: the depth at (u, v)
-// is the nearest box the pixel's ray meets (the slab method; the ray's Z component is 1, so its
-// parameter is the depth), 0 where it meets none.
+// Axis-aligned boxes, ray-cast: the depth at (u, v) is the nearest box the pixel's ray meets (the
+// slab method; the ray's component along the optical axis is 1, so its parameter is the depth),
+// 0 where it meets none. The boxes lie in the camera frame (X right, Y down, Z ahead), or in a
+// frame of their own where `pose` takes the camera frame to it.
 struct CameraBox {
     Eigen::Vector3d lo, hi;
 };
 
-double cast(const std::vector<CameraBox>& boxes, const Camera& camera, int u, int v) {
-    const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+double cast(const std::vector<CameraBox>& boxes, const Camera& camera, int u, int v,
+            const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity()) {
+    const Eigen::Vector3d ray =
+        pose.linear() * Eigen::Vector3d((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+    const Eigen::Vector3d origin = pose.translation();
     double nearest = INFINITY;
     for (const CameraBox& b : boxes) {
         double t0 = 0.0, t1 = INFINITY;
         for (int k = 0; k < 3; ++k) {
             if (ray[k] == 0.0) {
-                if (b.lo[k] > 0.0 || b.hi[k] < 0.0) t0 = INFINITY;
+                if (b.lo[k] > origin[k] || b.hi[k] < origin[k]) t0 = INFINITY;
                 continue;
             }
-            const double a = b.lo[k] / ray[k], c = b.hi[k] / ray[k];
+            const double a = (b.lo[k] - origin[k]) / ray[k], c = (b.hi[k] - origin[k]) / ray[k];
             t0 = std::max(t0, std::min(a, c));
             t1 = std::min(t1, std::max(a, c));
         }
@@ -281,6 +286,69 @@ TEST(ObjectRegions, SplitAContainerOnItsFloorPlanSoAnObjectLeaningOnAWallIsNoWal
         ASSERT_TRUE(g.pose);
         const Eigen::Vector3d at = g.pose->block<3, 1>(0, 3);
         EXPECT_TRUE(at.x() > -0.17 && at.x() < -0.12 && std::abs(at.y()) < 0.03)
+            << "a grasp off the box at " << at.transpose();
+    }
+}
+
+// The same bin from the side, 35 degrees off vertical (world frame: z up, the table's top at 0):
+// the camera sees the near wall's outer face and its rim. The foot of that face, where it meets
+// the table, is level with the bin's floor (not in front of it), so the wall's part in front of
+// the floor touches the outside nowhere on that side; the outline there is the foot. Without it
+// the face and the rim stood 10-12 cm from the outline on the floor plan and passed for an
+// object (simulated bins at fixed35: 3-5 of 12 grasps across that rim). Here every pixel of the
+// near wall is a fixture or off the objects, and every grasp lies on the box in the middle.
+TEST(ObjectRegions, SplitAContainerSeenFromTheSideKeepsItsNearWallAWall) {
+    constexpr double kWall = 0.01, kFloorTop = 0.02, kRim = 0.09;
+    const std::vector<CameraBox> world{
+        {{-1.0, -1.0, -0.1}, {1.0, 1.0, 0.0}},  // the table
+        {{-0.18, -0.12, 0.0}, {0.18, 0.12, kFloorTop}},
+        {{-0.18, -0.12, 0.0}, {-0.18 + kWall, 0.12, kRim}},  // the near wall (the camera is at -x)
+        {{0.18 - kWall, -0.12, 0.0}, {0.18, 0.12, kRim}},
+        {{-0.18, -0.12, 0.0}, {0.18, -0.12 + kWall, kRim}},
+        {{-0.18, 0.12 - kWall, 0.0}, {0.18, 0.12, kRim}},
+        {{-0.03, -0.03, kFloorTop}, {0.03, 0.03, kFloorTop + 0.04}},  // a box, 6 cm, in the middle
+    };
+    // The camera 0.75 m from the bin's centre, 35 degrees off vertical towards -x, looking at it:
+    // its z ahead, its x along world y, its y down the image.
+    const double tilt = 35.0 * M_PI / 180.0;
+    const Eigen::Vector3d ahead(std::sin(tilt), 0.0, -std::cos(tilt)), right(0.0, -1.0, 0.0);
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear().col(0) = right;
+    pose.linear().col(1) = ahead.cross(right);
+    pose.linear().col(2) = ahead;
+    pose.translation() = Eigen::Vector3d(0.0, 0.0, kFloorTop) - 0.75 * ahead;
+    const Camera camera{500.0, 500.0, 319.5, 239.5};
+    const Frame frame(480, 640, [&](int u, int v) { return cast(world, camera, u, v, pose); });
+    const Config config;
+    const DepthView depth = frame.view();
+    const RgbView no_rgb;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    ObjectRegions objects;
+    objects.reset(depth, no_rgb, config, table, camera);
+    // The near wall's pixels: their rays meet it first.
+    const CameraBox& near_wall = world[2];
+    int near_wall_pixels = 0;
+    for (int v = 0; v < frame.rows; ++v) {
+        for (int u = 0; u < frame.cols; ++u) {
+            const double z = frame.depth[static_cast<std::size_t>(v * frame.cols + u)];
+            if (!(z > 0.0)) continue;
+            const Eigen::Vector3d p =
+                pose * Eigen::Vector3d((u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z);
+            if (((p - near_wall.lo).array() < -1e-6).any() || ((p - near_wall.hi).array() > 1e-6).any()) continue;
+            ++near_wall_pixels;
+            const int region = objects.at(v, u);
+            EXPECT_TRUE(region == 0 || objects.fixture(region)) << u << ", " << v;
+        }
+    }
+    EXPECT_GT(near_wall_pixels, 2000);  // its outer face and rim, seen
+    Workspace workspace;
+    const auto grasps = find_grasp(depth, no_rgb, camera, config, 6, workspace);
+    ASSERT_FALSE(grasps.empty());
+    for (const Grasp& g : grasps) {
+        ASSERT_TRUE(g.pose);
+        const Eigen::Vector3d at = pose * Eigen::Vector3d(g.pose->block<3, 1>(0, 3));
+        EXPECT_TRUE(std::abs(at.x()) < 0.035 && std::abs(at.y()) < 0.035)
             << "a grasp off the box at " << at.transpose();
     }
 }
