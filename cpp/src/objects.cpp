@@ -273,12 +273,13 @@ bool ObjectRegions::split_container(int region) {
 // Marks the container's pixels kFloor, kWall or kInside. A wall stands on the container's outline
 // and rises square to its floor, so wherever the camera sees it from (its rim, its inner face at a
 // grazing angle), its points lie over a strip of the floor plan as wide as the wall: within
-// container_wall_m of the plan's outer edge, which the pixels on the region's border (touching the
-// outside) trace, at any height: seen from the side, the foot of a wall's outer face lies level
-// with the floor, and is the outline there. An object leaning on a wall touches its inner face in the image, with no
-// depth step between them; in the plan it stands inside the strip, and only the part of it within the strip goes to the
-// wall. The plan's distances come from cv::distanceTransform over a raster of it (cells of container_wall_m / 8,
-// coarser where the plan is larger than 512 cells across).
+// container_wall_m of the plan's outer edge. The region's pixels on its border (touching the
+// outside) trace that edge, at any height: seen from the side, the foot of a wall's outer face
+// lies level with the floor, and is the outline there. An object leaning on a wall touches its
+// inner face in the image, with no depth step between them; on the plan it stands inside the
+// strip, and only its part within the strip goes to the wall. The plan's distances come from
+// cv::distanceTransform over a raster of it (cells of container_wall_m / 8, coarser where the
+// plan is larger than 512 cells across, so that no frame costs more than 513 x 513 cells).
 void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const Eigen::Vector3d& normal) {
     // The plan's axes: two unit vectors square to the floor's normal.
     const Eigen::Vector3d e1 = normal.unitOrthogonal(), e2 = normal.cross(e1);
@@ -302,6 +303,10 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     });
     if (plan_.empty()) return;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
+    if (outline_.empty()) {           // container_floor found a border: not reached
+        for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
+        return;
+    }
     const double wall = config_->container_wall_m;
     const Eigen::Vector2d span = hi - lo;
     if (!std::isfinite(span.x()) || !std::isfinite(span.y())) {  // points beyond double's range: no plan
@@ -316,10 +321,6 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     plan_raster_.create(last.y + 1, last.x + 1);
     plan_raster_.setTo(255);
     for (const Eigen::Vector2d& at : outline_) plan_raster_(cell_of(at)) = 0;
-    if (outline_.empty()) {
-        for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
-        return;
-    }
     cv::distanceTransform(plan_raster_, plan_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
     for (const PlanPoint& q : plan_) state[q.pixel] = plan_distance_(cell_of(q.at)) * cell <= wall ? kWall : kInside;
 }
