@@ -312,6 +312,10 @@ def test_find_grasp_explained_takes_what_find_grasp_takes_and_gives_its_grasps()
     grasps, explanation = gf.find_grasp_explained(units, **kwargs)
     expected = gf.find_grasp(units, **kwargs)
     assert len(expected) > 0 and explanation.grasps == len(expected)
+    # Each grasp that fits was tested as it was chosen; each that does not, set aside first.
+    fitting = sum(g.clearance_passed for g in grasps)
+    assert explanation.clearance_failed >= len(grasps) - fitting
+    assert explanation.clearance_tested >= fitting + explanation.clearance_failed
     np.testing.assert_array_equal(gf.grasps_to_array(grasps), gf.grasps_to_array(expected))
     np.testing.assert_array_equal([g.pose_world for g in grasps], [g.pose_world for g in expected])
     for call in (gf.find_grasp, gf.find_grasp_explained):
