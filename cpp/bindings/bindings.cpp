@@ -702,6 +702,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("finger_pad_width_m", &Config::finger_pad_width_m, "the pad's extent across the closing line")
         .def_readwrite("finger_thickness_m", &Config::finger_thickness_m, "a finger's extent along the closing line")
         .def_readwrite("finger_depth_m", &Config::finger_depth_m, "fingertips close this far below the contacts")
+        .def_readwrite("finger_length_m", &Config::finger_length_m,
+                       "a finger's length, tip to palm: the clearance test reads its path this high above the tips")
         .def_readwrite("min_closing_depth_m", &Config::min_closing_depth_m,
                        "fingers stopped higher than this below the contacts fail clearance")
         .def_readwrite("clearance_margin_m", &Config::clearance_margin_m, "each pad opens this far outside its contact")

@@ -97,6 +97,7 @@ class Config(metaclass=_Pybind11Type):
     finger_pad_width_m: float
     finger_thickness_m: float
     finger_depth_m: float
+    finger_length_m: float
     min_closing_depth_m: float
     clearance_margin_m: float
     finger_pad_width_px: float

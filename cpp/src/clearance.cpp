@@ -125,6 +125,10 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const Eigen::Vector3d origin = frame.pose->block<3, 1>(0, 3);
     const Eigen::Vector3d closing = R.col(0), across = R.col(1), approach = R.col(2);
     const double d = config.finger_depth_m, t = config.finger_thickness_m, w = config.finger_pad_width_m;
+    // The path's top along the approach: the finger's whole length above its tips (at least the
+    // contacts' height d above them). Seen at a slant, what stands in the path above the pad (a
+    // neighbour's flank, a wall) projects onto other pixels than the pad's box does.
+    const double top = std::min(-d, d - config.finger_length_m);
 
     // q = R^T (P - origin) for the point P seen at (u, v) with depth z: P = z * ray(u, v), and
     // R^T ray is affine in u and v, so each reading costs a few multiply-adds.
@@ -155,7 +159,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
             Polygon corners;
             for (const double x : {swept.from, swept.to}) {
                 for (const double y : {-half_width, half_width}) {
-                    for (const double z : {-d, d}) {
+                    for (const double z : {top, d}) {
                         const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
                         if (!(p.z() > 0.0)) return false;  // the finger's path reaches behind the camera
                         const Eigen::Vector2d pixel = project(camera, p);

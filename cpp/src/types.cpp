@@ -129,6 +129,8 @@ void validate(const Config& c) {
     require(positive(c.finger_thickness_m), "finger_thickness_m", "positive and finite", c.finger_thickness_m);
     require(positive(c.finger_depth_m), "finger_depth_m", "positive and finite (metres below the contacts)",
             c.finger_depth_m);
+    require(positive(c.finger_length_m) && c.finger_length_m >= c.finger_depth_m, "finger_length_m",
+            "positive, finite and at least finger_depth_m (the tips reach below the contacts)", c.finger_length_m);
     require(positive(c.min_closing_depth_m) && c.min_closing_depth_m <= c.finger_depth_m, "min_closing_depth_m",
             "positive and at most finger_depth_m", c.min_closing_depth_m);
     require(non_negative(c.clearance_margin_m), "clearance_margin_m", "non-negative and finite", c.clearance_margin_m);

@@ -325,6 +325,32 @@ TEST(Clearance, ATallPostThatHidesAFingersPathFromTheCameraIsNotInItsWay) {
     EXPECT_DOUBLE_EQ(in_the_way.closing_depth_m, 0.0);
 }
 
+TEST(Clearance, APostInAFingersPathAboveThePadBlocksWhereverTheCameraSeesIt) {
+    // The block 90 px right of the optical axis, and in its +u finger's footprint, by the finger's
+    // outer face, a thin post whose top stands 4 cm above the contacts: in the finger's path on the
+    // way down (its length, finger_length_m, reaches 4.5 cm above them), though not in the pad's
+    // box. Seen from above and to the left, the post's top projects further out than that box
+    // does, so a test reading only the pad's box (finger_length_m twice finger_depth_m, as before
+    // session 13) misses it.
+    Scene s = block_and({});
+    Config config;
+    s.cols = 360;  // room for the post's top, beyond the block
+    s.boxes[0].u = (s.cols - 1) / 2.0 + 90;
+    const Box b = s.boxes[0];
+    const Camera camera = test::camera_for(s, kFx);
+    const double contact_x = (std::floor(b.u + b.size_u / 2) - camera.cx) * kTopM / kFx;  // p2, metres
+    const double outer_face = contact_x + config.clearance_margin_m + config.finger_thickness_m;
+    const double post_w = 0.003, post_h = 0.09, post_top = kTableM - post_h;
+    s.boxes.push_back(Box{camera.cx + (outer_face - 0.001 - post_w / 2) * kFx / post_top, b.v, post_w * kFx / post_top,
+                          px(0.01, post_top), 0.0, post_h});
+    s.render();
+    const Candidate seen = checked(s, config);
+    EXPECT_FALSE(seen.clearance_passed);
+    EXPECT_DOUBLE_EQ(seen.closing_depth_m, 0.0);
+    config.finger_length_m = 2.0 * config.finger_depth_m;  // the pad's box alone
+    EXPECT_TRUE(checked(s, config).clearance_passed);
+}
+
 TEST(Clearance, BinWallBlocksTheGraspTowardsItButNotTheOneAlongIt) {
     Scene s = block_and({});
     // A wall 1 cm beyond the block's +u side, 8 cm tall, running along v across the view.
@@ -459,6 +485,14 @@ TEST(ClearanceConfig, RejectsAZeroMinimumClosingDepthNamingTheField) {
     Config c;
     c.min_closing_depth_m = 0.0;
     expect_rejection_naming(c, "min_closing_depth_m");
+}
+
+TEST(ClearanceConfig, RejectsAFingerShorterThanItsClosingDepthNamingTheField) {
+    Config c;
+    c.finger_length_m = c.finger_depth_m / 2.0;
+    expect_rejection_naming(c, "finger_length_m");
+    c.finger_length_m = 0.0;
+    expect_rejection_naming(c, "finger_length_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {

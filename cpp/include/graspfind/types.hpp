@@ -154,6 +154,8 @@ struct Config {
     double finger_pad_width_m = 0.02;   //!< the pad's extent across the closing line
     double finger_thickness_m = 0.012;  //!< a finger's extent along the closing line (pad and stem)
     double finger_depth_m = 0.015;      //!< how far below the contacts the fingertips close
+    //! A finger's length, tip to palm: the path the clearance test reads runs this high above the tips.
+    double finger_length_m = 0.06;
     //! Fingers stopped by something higher than this below the contacts cannot hold: clearance fails.
     double min_closing_depth_m = 0.005;
     //! each pad opens this far outside its contact before descending (up to twice as far: clearance.hpp)
