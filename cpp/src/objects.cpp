@@ -303,10 +303,6 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     });
     if (plan_.empty()) return;
     int* state = state_.ptr<int>(0);  // continuous: created by reset
-    if (outline_.empty()) {           // container_floor found a border: not reached
-        for (const PlanPoint& q : plan_) state[q.pixel] = kInside;
-        return;
-    }
     const double wall = config_->container_wall_m;
     const Eigen::Vector2d span = hi - lo;
     if (!std::isfinite(span.x()) || !std::isfinite(span.y())) {  // points beyond double's range: no plan
@@ -320,6 +316,7 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     const cv::Point last = cell_of(hi);
     plan_raster_.create(last.y + 1, last.x + 1);
     plan_raster_.setTo(255);
+    // outline_ holds every border pixel, and container_floor accepted only a region with some.
     for (const Eigen::Vector2d& at : outline_) plan_raster_(cell_of(at)) = 0;
     cv::distanceTransform(plan_raster_, plan_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
     for (const PlanPoint& q : plan_) state[q.pixel] = plan_distance_(cell_of(q.at)) * cell <= wall ? kWall : kInside;
