@@ -432,16 +432,16 @@ private:
     // the camera looks along the approach, within 45 degrees of the surface's normal, so the free
     // space the gripper comes in through is what it sees, and from more than 45 degrees off the
     // table's normal, a low camera that sees a tall object's body and its top barely; and the
-    // contact stands at least a pad's length (contact_length_m) above the supporting plane, so
-    // fingers closing along the side clear the table. A wrist camera looking down (even tilted
-    // 30 degrees) grasps tops, not the side faces it sees at a grazing angle.
+    // contact stands at least half a pad's width (finger_pad_width_m / 2) above the supporting
+    // plane, so the pads, closing along the side, clear the table. A wrist camera looking down
+    // (even tilted 30 degrees) grasps tops, not the side faces it sees at a grazing angle.
     bool side_graspable(const Plane& plane) const {
         if (!plane.at_p1) return false;
         const Eigen::Vector3d ray = plane.at_p1->normalized();
         if (std::abs(plane.normal.dot(ray)) < kCosSideGraspView) return false;
         if (std::abs(support_normal_->dot(ray)) > kCosSideGraspView) return false;  // a view from above
         const double height = std::abs(support_normal_->dot(*plane.at_p1) - support_offset_);
-        return height >= config_.contact_length_m;
+        return height >= config_.finger_pad_width_m / 2.0;
     }
     static constexpr double kCosSideGraspView = 0.70710678118654752;  // cos(45 degrees)
 
