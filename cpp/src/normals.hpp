@@ -101,8 +101,8 @@ public:
     // `agrees(y, x)`) at both ends of the patch and half-way to each. A force along n then stays
     // inside the cone wherever on the patch the pad bears, so the contact neither slides nor
     // rolls off. That bounds the edge's curvature (radius at least half_length_px /
-    // atan(friction_coef): about 1.1 cm for the default 1 cm pad contact and friction 0.5, so
-    // cans and mugs pass) and rejects corners, where the normal turns by a right angle. Samples
+    // atan(friction_coef): 8.6 mm for the default 8 mm pad contact and friction 0.5, so cans,
+    // mugs and rounded lumps pass) and rejects corners, where the normal turns by a right angle. Samples
     // must be interior pixels; the ends are tried first, as they fail most.
     template <typename Agrees>
     bool on_stable_patch(int r, int c, const ImageNormal& n, double half_length_px, const Agrees& agrees) const {

@@ -75,6 +75,34 @@ TEST(FindCandidates, FindsBothAntipodalAxesOfABox) {
     }
 }
 
+// The default pad patch (contact_length_m, 8 mm: 8 px at this camera's 1 mm a pixel) still
+// rejects corners: no contact sits within 2 pixels of one, square or rotated, and the box's sides
+// are grasped up to a few pixels from their ends.
+TEST(FindCandidates, TheDefaultPadPatchRejectsContactsAtABoxsCorners) {
+    for (const double yaw : {0.0, 0.3, M_PI / 4}) {
+        Scene s = one_box(yaw);
+        const Camera camera = camera_for(s, 500.0 / 0.9);  // 1 mm a pixel on the top face at 0.55 m
+        const auto cands = find_candidates(s.depth_view(), RgbView{}, camera, Config{});
+        ASSERT_GT(cands.size(), 20u) << yaw;
+        const Box& b = s.boxes[0];
+        double nearest = HUGE_VAL;
+        for (const Candidate& c : cands) {
+            for (const Eigen::Vector2i& p : {c.p1, c.p2}) {
+                for (const double cu : {-1.0, 1.0}) {
+                    for (const double cv : {-1.0, 1.0}) {  // the corners, in the box's own axes
+                        const double a = cu * b.size_u / 2, d = cv * b.size_v / 2;
+                        const double x = b.u + a * std::cos(yaw) - d * std::sin(yaw);
+                        const double y = b.v + a * std::sin(yaw) + d * std::cos(yaw);
+                        nearest = std::min(nearest, std::hypot(p.x() - x, p.y() - y));
+                    }
+                }
+            }
+        }
+        EXPECT_GT(nearest, 2.0) << yaw;
+        EXPECT_LT(nearest, 8.0) << yaw;
+    }
+}
+
 TEST(FindCandidates, WidthIsTheContactDistanceAndCentreTheMidpoint) {
     const Scene s = one_box();
     for (const Candidate& c : find_candidates(s.depth_view(), s.rgb_view(), std::nullopt, Config{})) {

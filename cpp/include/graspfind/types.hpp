@@ -119,8 +119,12 @@ struct Config {
     double max_opening_px = 90.0;         //!< without a camera (the report's qhigh value)
     double min_width_px = 4.0;            //!< without a camera
     double flatness_tolerance_m = 0.004;  //!< surface between contacts within this of a plane
-    double contact_length_m = 0.01;       //!< a pad's contact patch along the edge: normals in the cone over it
-    double contact_length_px = 8.0;       //!< without a camera
+    // A pad's contact patch along the edge, over which the normals must lie in the friction cone:
+    // what a rubber pad pressed on a curved surface touches, not its whole width. It bounds the
+    // edge's radius from below at (contact_length_m / 2) / atan(friction_coef), 8.6 mm by
+    // default: cans, mugs and the rounded parts of irregular objects pass, corners do not.
+    double contact_length_m = 0.008;
+    double contact_length_px = 8.0;  //!< without a camera (about 0.008 m at max_opening_px's scale)
     double max_surface_slope = 0.5;       //!< rad; with a camera, grasped surfaces within this of the table
     ObjectTest object_test = ObjectTest::foreground;
     std::vector<HueRange> object_hues = {{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}};  //!< red, orange, yellow
