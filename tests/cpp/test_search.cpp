@@ -12,6 +12,7 @@
 #include <cmath>
 #include <tuple>
 #include <limits>
+#include <vector>
 
 using namespace graspfind;
 using graspfind::test::Box;
@@ -85,16 +86,19 @@ TEST(FindCandidates, TheDefaultPadPatchRejectsContactsAtABoxsCorners) {
         const auto cands = find_candidates(s.depth_view(), RgbView{}, camera, Config{});
         ASSERT_GT(cands.size(), 20u) << yaw;
         const Box& b = s.boxes[0];
+        std::vector<Eigen::Vector2d> corners;  // from the box's own axes (Scene::inside's rotation)
+        for (const double cu : {-1.0, 1.0}) {
+            for (const double cv : {-1.0, 1.0}) {
+                const double a = cu * b.size_u / 2, d = cv * b.size_v / 2;
+                corners.emplace_back(b.u + a * std::cos(yaw) - d * std::sin(yaw),
+                                     b.v + a * std::sin(yaw) + d * std::cos(yaw));
+            }
+        }
         double nearest = HUGE_VAL;
         for (const Candidate& c : cands) {
             for (const Eigen::Vector2i& p : {c.p1, c.p2}) {
-                for (const double cu : {-1.0, 1.0}) {
-                    for (const double cv : {-1.0, 1.0}) {  // the corners, in the box's own axes
-                        const double a = cu * b.size_u / 2, d = cv * b.size_v / 2;
-                        const double x = b.u + a * std::cos(yaw) - d * std::sin(yaw);
-                        const double y = b.v + a * std::sin(yaw) + d * std::cos(yaw);
-                        nearest = std::min(nearest, std::hypot(p.x() - x, p.y() - y));
-                    }
+                for (const Eigen::Vector2d& corner : corners) {
+                    nearest = std::min(nearest, (p.cast<double>() - corner).norm());
                 }
             }
         }
