@@ -193,9 +193,15 @@ def test_a_python_thread_runs_while_a_batch_runs(frames):
     test does not depend on the machine's speed.
     """
     depth, rgb, camera = frames[0]
-    start = time.perf_counter()
+    # Sized from the fastest of three warm calls: on one CI run, sized from a single cold call, the
+    # batch took 0.36 s, so that call had run about three times slower than the batch's calls.
     gf.find_grasp(depth, rgb, camera=camera)
-    per_frame = max(time.perf_counter() - start, 1e-4)
+    timings = []
+    for _ in range(3):
+        start = time.perf_counter()
+        gf.find_grasp(depth, rgb, camera=camera)
+        timings.append(time.perf_counter() - start)
+    per_frame = max(min(timings), 1e-4)
     count = min(int(1.0 / per_frame) + 1, 5000)
     depths, rgbs = [depth] * count, [rgb] * count
 
