@@ -299,7 +299,6 @@ void blend_row(float* __restrict row, const std::uint32_t* __restrict sum, const
 
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch) {
-    const auto plane = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
     const int side = 2 * radius + 1;
     // The band beside the edges, each edge pixel's window marked in runs of `side` bytes: a few
     // thousand edge pixels, where cv::dilate passed over the whole frame (the smoothing of a
@@ -321,25 +320,34 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     // float (readings are never negative), so that the conversion vectorises.
     const auto most = static_cast<float>(INT32_MAX / (side * side));
     const auto per_metre = static_cast<float>(1.0 / kWindowSumUnitM);
-    scratch.units.resize(plane);
-    std::int32_t* __restrict units = scratch.units.data();
+    // The units of the window's rows and of the one leaving, in a ring of side + 1 rows, each row
+    // converted as it enters, where a whole frame of them (1.2 MB at 640 x 480) was written and
+    // then read back twice, from beyond the cache.
+    const int ring_rows = side + 1;
+    scratch.units.resize(static_cast<std::size_t>(ring_rows) * static_cast<std::size_t>(cols));
     const float* __restrict z = depth.data();
-    // And the rows with a hole counted, so that a window of rows without one skips its count.
+    // And the rows with a hole counted as they are converted, so that a window of rows without
+    // one skips its count.
     scratch.hole_rows_before.resize(static_cast<std::size_t>(rows) + 1);
     scratch.hole_rows_before[0] = 0;
-    for (int r = 0; r < rows; ++r) {
-        const std::size_t first = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
+    const auto units_of = [&](int r) {  // row r's units in the ring (r within the frame)
+        return scratch.units.data() + static_cast<std::size_t>(r % ring_rows) * static_cast<std::size_t>(cols);
+    };
+    const auto convert = [&](int r) {
+        std::int32_t* __restrict units = units_of(r);
+        const float* __restrict row = z + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
         int holes = 0;
-        for (std::size_t i = first; i < first + static_cast<std::size_t>(cols); ++i) {
+        for (int c = 0; c < cols; ++c) {
             // A hole, and anything under half a unit or NaN (std::max(0, NaN) is 0), is 0 units,
             // and the count reads the same. No branch, so that it vectorises.
-            const float v = std::max(0.0f, std::min(z[i] * per_metre + 0.5f, most));
-            units[i] = static_cast<std::int32_t>(v);
+            const float v = std::max(0.0f, std::min(row[c] * per_metre + 0.5f, most));
+            units[c] = static_cast<std::int32_t>(v);
             holes += static_cast<int>(v < 1.0f);
         }
         scratch.hole_rows_before[static_cast<std::size_t>(r) + 1] =
             scratch.hole_rows_before[static_cast<std::size_t>(r)] + (holes > 0 ? 1 : 0);
-    }
+    };
+    for (int r = 0; r <= std::min(radius, rows - 1); ++r) convert(r);
     const auto hole_rows = [&](int first, int last) {  // in rows [first, last] clamped to the frame
         return scratch.hole_rows_before[static_cast<std::size_t>(std::min(last, rows - 1)) + 1] -
                scratch.hole_rows_before[static_cast<std::size_t>(std::max(first, 0))];
@@ -353,9 +361,7 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     scratch.prefix_count.resize(padded + 1);
     std::int32_t* __restrict column_sum = scratch.column_sum.data() + radius;
     std::int32_t* __restrict column_count = scratch.column_count.data() + radius;
-    const auto row_of = [&](int r) {
-        return units + static_cast<std::size_t>(std::clamp(r, 0, rows - 1)) * static_cast<std::size_t>(cols);
-    };
+    const auto row_of = [&](int r) { return units_of(std::clamp(r, 0, rows - 1)); };
     for (int k = -radius; k <= radius; ++k) {
         const std::int32_t* __restrict row = row_of(k);
         for (int c = 0; c < cols; ++c) {
@@ -365,6 +371,7 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     }
     for (int r = 0; r < rows; ++r) {
         if (r > 0) {
+            if (r + radius < rows) convert(r + radius);
             // The row entering and the one leaving in one pass, without a multiply (SSE2 has no
             // 32-bit one: a sign times the row was a fifth of the smoothing).
             const std::int32_t* __restrict entering = row_of(r + radius);
