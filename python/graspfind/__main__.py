@@ -210,10 +210,20 @@ def evaluate(args: argparse.Namespace) -> int:
     specs = scene_specs(args.scenes, args.seed, kinds=_kinds(args.kinds))
     with _progress(len(specs), "trials") as progress:
         records, by_group = evaluate_scenes(
-            specs, config, args.n_best, args.q, progress, sensor, jobs=args.jobs, ray_address=args.ray_address
+            specs,
+            config,
+            args.n_best,
+            args.q,
+            progress,
+            sensor,
+            jobs=args.jobs,
+            ray_address=args.ray_address,
+            resolution=args.resolution,
         )
+    width, height = args.resolution
     print(
-        f"physical trials: {len(specs)} scenes from seed {args.seed} at {args.q}, top {args.n_best} grasps, "
+        f"physical trials: {len(specs)} scenes from seed {args.seed} at {args.q} ({width}x{height}), "
+        f"top {args.n_best} grasps, "
         f"config {args.config or 'defaults'}, "
         + (f"sensor {args.sensor} x {args.noise_scale:g}" if args.sensor else "clean frames")
     )
@@ -223,6 +233,7 @@ def evaluate(args: argparse.Namespace) -> int:
             "command": "evaluate",
             "seed": args.seed,
             "q": args.q,
+            "resolution": list(args.resolution),
             "n_best": args.n_best,
             "config": args.config,
             "sensor": args.sensor,
@@ -285,6 +296,20 @@ def _sensor_name(text):
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
     return text
+
+
+MAX_RENDER_SIDE = 4096  # TinyRenderer's cost grows with the pixels: 4096 x 4096 takes seconds a frame
+
+
+def _resolution(text):
+    """WIDTHxHEIGHT of the rendered frames, each side 16 to MAX_RENDER_SIDE pixels."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, such as 1280x960; got {text!r}")
+    width, height = (int(p) for p in parts)
+    if not (16 <= width <= MAX_RENDER_SIDE and 16 <= height <= MAX_RENDER_SIDE):
+        raise argparse.ArgumentTypeError(f"each side must be 16 to {MAX_RENDER_SIDE} pixels; got {width}x{height}")
+    return width, height
 
 
 def _noise_scale(text):
@@ -374,6 +399,12 @@ def main(argv=None) -> int:
         "--sensor", type=_sensor_name, help="the detector sees this sensor model's depth (graspfind.sim.SENSOR_NAMES)"
     )
     e.add_argument("--noise-scale", type=_noise_scale, default=1.0, help="multiplies the sensor's noise (2 = twice)")
+    e.add_argument(
+        "--resolution",
+        type=_resolution,
+        default=(640, 480),
+        help="WIDTHxHEIGHT of the rendered frames (default 640x480), the same field of view: a camera of other pixels",
+    )
     e.add_argument("--jobs", type=int, default=1, help="scenes at once, as Ray tasks (1: in this process)")
     e.add_argument("--ray-address", help="run the scenes on this Ray cluster (HOST:PORT, ray://HOST:PORT or auto)")
     e.set_defaults(run=evaluate)

@@ -247,13 +247,14 @@ def trial_opening_m(grasp):
     return min(float(grasp.pre_grasp_opening_m), MAX_OPENING_M)
 
 
-def scene_record(spec, config_json=None, n_best=6, q="qhigh", sensor=None):
+def scene_record(spec, config_json=None, n_best=6, q="qhigh", sensor=None, resolution=(640, 480)):
     """One scene's record on a SceneTrials of its own: the unit of work a worker process runs
-    (the Config crosses processes as its JSON, gf.Config.to_json)."""
+    (the Config crosses processes as its JSON, gf.Config.to_json). resolution: (width, height)
+    of the rendered frame, the field of view unchanged (a camera of finer or coarser pixels)."""
     import graspfind_cpp as gf
 
     config = None if config_json is None else gf.Config.from_json(config_json)
-    with SceneTrials(spec, q, sensor) as scene:
+    with SceneTrials(spec, q, sensor, *resolution) as scene:
         return scene.run(config, n_best)
 
 
@@ -267,9 +268,12 @@ def figures_by_kind(records, n_best):
     return by_group
 
 
-def evaluate_scenes(specs, config=None, n_best=6, q="qhigh", progress=None, sensor=None, jobs=1, ray_address=None):
+def evaluate_scenes(
+    specs, config=None, n_best=6, q="qhigh", progress=None, sensor=None, jobs=1, ray_address=None, resolution=(640, 480)
+):
     """Runs every spec's trials; (scene records in spec order, figures by group: "all" and each kind).
-    sensor(frame, rng), if given, turns each rendered frame into what the detector sees.
+    sensor(frame, rng), if given, turns each rendered frame into what the detector sees;
+    resolution is the frames' (width, height), as scene_record takes it.
 
     jobs > 1 or a ray_address runs the scenes as Ray tasks (graspfind.parallel), jobs at a time;
     the records are the same as run here one after another, since every trial is deterministic.
@@ -277,7 +281,7 @@ def evaluate_scenes(specs, config=None, n_best=6, q="qhigh", progress=None, sens
     if jobs == 1 and ray_address is None:
         records = []
         for spec in specs:
-            with SceneTrials(spec, q, sensor) as scene:
+            with SceneTrials(spec, q, sensor, *resolution) as scene:
                 records.append(scene.run(config, n_best))
             if progress is not None:
                 progress.update(1)
@@ -286,7 +290,7 @@ def evaluate_scenes(specs, config=None, n_best=6, q="qhigh", progress=None, sens
 
         records = [None] * len(specs)
         config_json = None if config is None else config.to_json()
-        tasks = [(spec, config_json, n_best, q, sensor) for spec in specs]
+        tasks = [(spec, config_json, n_best, q, sensor, resolution) for spec in specs]
         for i, record in map_tasks(scene_record, tasks, jobs, ray_address):
             records[i] = record
             if progress is not None:

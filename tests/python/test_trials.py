@@ -151,6 +151,33 @@ def test_evaluate_json_figures_match_its_trial_records(tmp_path):
         assert [f["low"], f["high"]] == pytest.approx(list(wilson_interval(f["successes"], f["n"])))
 
 
+def test_evaluate_renders_at_the_resolution_asked_for_and_records_it(tmp_path):
+    from graspfind.__main__ import main
+
+    out = tmp_path / "eval.json"
+    assert main(["evaluate", "--scenes", "1", "--n-best", "2", "--resolution", "1280x960", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["resolution"] == [1280, 960]
+    trials = doc["scenes"][0]["trials"]
+    assert trials
+    # The same 60 degree field of view over 960 rows: fx = 480 / tan(30 deg), twice the 640 x 480
+    # frame's, and each grasp's pixels span its metres at that focal length.
+    fx = 480 / math.tan(math.radians(30))
+    for t in trials:
+        assert t["width_px"] == pytest.approx(t["width_m"] * fx / t["depth"], rel=0.02)
+        assert 0 <= t["center"][0] < 1280 and 0 <= t["center"][1] < 960
+
+
+@pytest.mark.parametrize("bad", ["1280", "1280x", "0x480", "640x-1", "640x99999", "axb"])
+def test_evaluate_rejects_a_resolution_that_is_no_size_naming_it(bad, capsys):
+    from graspfind.__main__ import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["evaluate", "--scenes", "1", "--resolution", bad])
+    assert exit_info.value.code == 2
+    assert "--resolution" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("yaw_offset_rad", [0.0, 0.4, 1.1, 2.5])
 def test_grasp_across_any_diameter_of_a_cylinder_holds(cylinder_world, cylinder_frame, yaw_offset_rad):
     obj = cylinder_frame.objects[0]
