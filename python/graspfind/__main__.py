@@ -195,6 +195,9 @@ def evaluate(args: argparse.Namespace) -> int:
         _check_ray_address(args.ray_address)
         if args.jobs < 1:
             raise ValueError(f"jobs: expected at least 1, got {args.jobs}")
+        from .trials import check_frame_size
+
+        check_frame_size(args.width, args.height)
     except (ValueError, ConnectionError) as error:
         return _fail("evaluate", error)
     from .stats import figures_table, plot_figures
@@ -218,11 +221,11 @@ def evaluate(args: argparse.Namespace) -> int:
             sensor,
             jobs=args.jobs,
             ray_address=args.ray_address,
-            resolution=args.resolution,
+            width=args.width,
+            height=args.height,
         )
-    width, height = args.resolution
     print(
-        f"physical trials: {len(specs)} scenes from seed {args.seed} at {args.q} ({width}x{height}), "
+        f"physical trials: {len(specs)} scenes from seed {args.seed} at {args.q} ({args.width}x{args.height}), "
         f"top {args.n_best} grasps, "
         f"config {args.config or 'defaults'}, "
         + (f"sensor {args.sensor} x {args.noise_scale:g}" if args.sensor else "clean frames")
@@ -233,7 +236,8 @@ def evaluate(args: argparse.Namespace) -> int:
             "command": "evaluate",
             "seed": args.seed,
             "q": args.q,
-            "resolution": list(args.resolution),
+            "width": args.width,
+            "height": args.height,
             "n_best": args.n_best,
             "config": args.config,
             "sensor": args.sensor,
@@ -296,20 +300,6 @@ def _sensor_name(text):
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
     return text
-
-
-MAX_RENDER_SIDE = 4096  # TinyRenderer's cost grows with the pixels: 4096 x 4096 takes seconds a frame
-
-
-def _resolution(text):
-    """WIDTHxHEIGHT of the rendered frames, each side 16 to MAX_RENDER_SIDE pixels."""
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, such as 1280x960; got {text!r}")
-    width, height = (int(p) for p in parts)
-    if not (16 <= width <= MAX_RENDER_SIDE and 16 <= height <= MAX_RENDER_SIDE):
-        raise argparse.ArgumentTypeError(f"each side must be 16 to {MAX_RENDER_SIDE} pixels; got {width}x{height}")
-    return width, height
 
 
 def _noise_scale(text):
@@ -399,12 +389,8 @@ def main(argv=None) -> int:
         "--sensor", type=_sensor_name, help="the detector sees this sensor model's depth (graspfind.sim.SENSOR_NAMES)"
     )
     e.add_argument("--noise-scale", type=_noise_scale, default=1.0, help="multiplies the sensor's noise (2 = twice)")
-    e.add_argument(
-        "--resolution",
-        type=_resolution,
-        default=(640, 480),
-        help="WIDTHxHEIGHT of the rendered frames (default 640x480), the same field of view: a camera of other pixels",
-    )
+    e.add_argument("--width", type=int, default=640, help="frame width, pixels (the field of view stays: finer pixels)")
+    e.add_argument("--height", type=int, default=480, help="frame height, pixels")
     e.add_argument("--jobs", type=int, default=1, help="scenes at once, as Ray tasks (1: in this process)")
     e.add_argument("--ray-address", help="run the scenes on this Ray cluster (HOST:PORT, ray://HOST:PORT or auto)")
     e.set_defaults(run=evaluate)

@@ -114,7 +114,7 @@ class DatasetConfig:
 
     def __post_init__(self):
         from .sim import CONFIGURATIONS
-        from .trials import check_kinds
+        from .trials import check_frame_size, check_kinds
 
         object.__setattr__(self, "kinds", check_kinds(self.kinds))
         if self.q not in CONFIGURATIONS:
@@ -122,9 +122,7 @@ class DatasetConfig:
         for name in ("n_best", "shard_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected at least 1, got {getattr(self, name)}")
-        for name in ("width", "height"):
-            if getattr(self, name) < 16:
-                raise ValueError(f"{name}: expected at least 16 pixels, got {getattr(self, name)}")
+        check_frame_size(self.width, self.height)
         if not self.config_json:
             import graspfind_cpp as gf
 

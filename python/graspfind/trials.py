@@ -247,14 +247,24 @@ def trial_opening_m(grasp):
     return min(float(grasp.pre_grasp_opening_m), MAX_OPENING_M)
 
 
-def scene_record(spec, config_json=None, n_best=6, q="qhigh", sensor=None, resolution=(640, 480)):
+MAX_FRAME_SIDE = 4096  # TinyRenderer's time and memory grow with the pixels: seconds a frame here
+
+
+def check_frame_size(width, height):
+    """A rendered frame's width and height in pixels, each 16 to MAX_FRAME_SIDE, or ValueError naming it."""
+    for name, value in (("width", width), ("height", height)):
+        if not 16 <= value <= MAX_FRAME_SIDE:
+            raise ValueError(f"{name}: expected 16 to {MAX_FRAME_SIDE} pixels, got {value}")
+
+
+def scene_record(spec, config_json=None, n_best=6, q="qhigh", sensor=None, width=640, height=480):
     """One scene's record on a SceneTrials of its own: the unit of work a worker process runs
-    (the Config crosses processes as its JSON, gf.Config.to_json). resolution: (width, height)
-    of the rendered frame, the field of view unchanged (a camera of finer or coarser pixels)."""
+    (the Config crosses processes as its JSON, gf.Config.to_json). width, height: the rendered
+    frame's pixels, the field of view unchanged (a camera of finer or coarser pixels)."""
     import graspfind_cpp as gf
 
     config = None if config_json is None else gf.Config.from_json(config_json)
-    with SceneTrials(spec, q, sensor, *resolution) as scene:
+    with SceneTrials(spec, q, sensor, width, height) as scene:
         return scene.run(config, n_best)
 
 
@@ -269,11 +279,20 @@ def figures_by_kind(records, n_best):
 
 
 def evaluate_scenes(
-    specs, config=None, n_best=6, q="qhigh", progress=None, sensor=None, jobs=1, ray_address=None, resolution=(640, 480)
+    specs,
+    config=None,
+    n_best=6,
+    q="qhigh",
+    progress=None,
+    sensor=None,
+    jobs=1,
+    ray_address=None,
+    width=640,
+    height=480,
 ):
     """Runs every spec's trials; (scene records in spec order, figures by group: "all" and each kind).
-    sensor(frame, rng), if given, turns each rendered frame into what the detector sees;
-    resolution is the frames' (width, height), as scene_record takes it.
+    sensor(frame, rng), if given, turns each rendered frame into what the detector sees; width
+    and height are the frames' pixels, as scene_record takes them.
 
     jobs > 1 or a ray_address runs the scenes as Ray tasks (graspfind.parallel), jobs at a time;
     the records are the same as run here one after another, since every trial is deterministic.
@@ -281,7 +300,7 @@ def evaluate_scenes(
     if jobs == 1 and ray_address is None:
         records = []
         for spec in specs:
-            with SceneTrials(spec, q, sensor, *resolution) as scene:
+            with SceneTrials(spec, q, sensor, width, height) as scene:
                 records.append(scene.run(config, n_best))
             if progress is not None:
                 progress.update(1)
@@ -290,7 +309,7 @@ def evaluate_scenes(
 
         records = [None] * len(specs)
         config_json = None if config is None else config.to_json()
-        tasks = [(spec, config_json, n_best, q, sensor, resolution) for spec in specs]
+        tasks = [(spec, config_json, n_best, q, sensor, width, height) for spec in specs]
         for i, record in map_tasks(scene_record, tasks, jobs, ray_address):
             records[i] = record
             if progress is not None:

@@ -167,7 +167,7 @@ def test_a_folder_of_another_schema_version_is_refused_unless_overwrite(built, t
         (["--kinds", ","], "kinds: expected at least one"),
         (["--shard-size", "0"], "shard_size: expected at least 1, got 0"),
         (["--n-best", "0"], "n_best: expected at least 1, got 0"),
-        (["--width", "8"], "width: expected at least 16 pixels, got 8"),
+        (["--width", "8"], "width: expected 16 to 4096 pixels, got 8"),
         (["--q", "qnowhere"], "q: unknown configuration 'qnowhere'"),
         (["--scenes", "0"], "scenes: expected at least 1, got 0"),
         (["--workers", "0"], "workers: expected at least 1, got 0"),

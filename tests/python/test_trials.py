@@ -155,9 +155,12 @@ def test_evaluate_renders_at_the_resolution_asked_for_and_records_it(tmp_path):
     from graspfind.__main__ import main
 
     out = tmp_path / "eval.json"
-    assert main(["evaluate", "--scenes", "1", "--n-best", "2", "--resolution", "1280x960", "--json", str(out)]) == 0
+    assert (
+        main(["evaluate", "--scenes", "1", "--n-best", "2", "--width", "1280", "--height", "960", "--json", str(out)])
+        == 0
+    )
     doc = json.loads(out.read_text())
-    assert doc["resolution"] == [1280, 960]
+    assert (doc["width"], doc["height"]) == (1280, 960)
     trials = doc["scenes"][0]["trials"]
     assert trials
     # The same 60 degree field of view over 960 rows: fx = 480 / tan(30 deg), twice the 640 x 480
@@ -168,14 +171,13 @@ def test_evaluate_renders_at_the_resolution_asked_for_and_records_it(tmp_path):
         assert 0 <= t["center"][0] < 1280 and 0 <= t["center"][1] < 960
 
 
-@pytest.mark.parametrize("bad", ["1280", "1280x", "0x480", "640x-1", "640x99999", "axb"])
-def test_evaluate_rejects_a_resolution_that_is_no_size_naming_it(bad, capsys):
+@pytest.mark.parametrize(("side", "bad"), [("width", "0"), ("height", "-1"), ("width", "15"), ("height", "4097")])
+def test_evaluate_rejects_a_frame_size_out_of_range_naming_it(side, bad, capsys):
     from graspfind.__main__ import main
 
-    with pytest.raises(SystemExit) as exit_info:
-        main(["evaluate", "--scenes", "1", "--resolution", bad])
-    assert exit_info.value.code == 2
-    assert "--resolution" in capsys.readouterr().err
+    assert main(["evaluate", "--scenes", "1", f"--{side}", bad]) != 0
+    err = capsys.readouterr().err
+    assert f"{side}: expected 16 to 4096 pixels, got {bad}" in err, err
 
 
 @pytest.mark.parametrize("yaw_offset_rad", [0.0, 0.4, 1.1, 2.5])
