@@ -247,7 +247,7 @@ def trial_opening_m(grasp):
     return min(float(grasp.pre_grasp_opening_m), MAX_OPENING_M)
 
 
-MAX_FRAME_SIDE = 4096  # TinyRenderer's time and memory grow with the pixels: seconds a frame here
+MAX_FRAME_SIDE = 4096  # a bound on the renders: TinyRenderer's time and memory grow with the pixels
 
 
 def check_frame_size(width, height):

@@ -175,7 +175,7 @@ def test_evaluate_renders_at_the_resolution_asked_for_and_records_it(tmp_path):
 def test_evaluate_rejects_a_frame_size_out_of_range_naming_it(side, bad, capsys):
     from graspfind.__main__ import main
 
-    assert main(["evaluate", "--scenes", "1", f"--{side}", bad]) != 0
+    assert main(["evaluate", "--scenes", "1", f"--{side}", bad]) == 2
     err = capsys.readouterr().err
     assert f"{side}: expected 16 to 4096 pixels, got {bad}" in err, err
 
