@@ -127,6 +127,82 @@ def test_object_shapes_rebuild_the_settled_objects_where_they_rest(kind):
     assert max(moved) < 0.005, moved
 
 
+def test_the_mug_collides_as_the_open_cup_the_camera_sees():
+    # Rays from above and from the sides at the mug's collision hulls and at its visual mesh (a
+    # static concave mesh, collided as drawn): they agree but for the hulls' 1 mm margin, and the
+    # cup is open, where mug_col.obj's one hull of the body closed it 9 cm over its floor.
+    from graspfind.sim.meshes import OPEN_MUG_COLLISION, mesh_path
+
+    with DirectClient() as world:
+        c = world.client
+
+        def body(name, flags, x):
+            shape = p.createCollisionShape(p.GEOM_MESH, fileName=mesh_path(name), flags=flags, physicsClientId=c)
+            return p.createMultiBody(0, shape, basePosition=[x, 0, 0], physicsClientId=c)
+
+        body("objects/mug.obj", p.GEOM_FORCE_CONCAVE_TRIMESH, 0.0)
+        body(OPEN_MUG_COLLISION, 0, 1.0)
+        grid = np.linspace(-0.09, 0.09, 61)
+        for start, travel in (((0, 0.02, 0.3), (0, 0, -0.6)), ((-0.3, 0.02, 0.05), (0.6, 0, 0))):
+            # the two ray grids, over the image plane square to `travel`
+            across = [i for i in range(3) if travel[i] == 0]
+            starts = []
+            for s in grid:
+                for t in grid:
+                    o = np.array(start, float)
+                    o[across[0]] += s
+                    o[across[1]] += t
+                    starts.append(o)
+            hit = {}
+            for x in (0.0, 1.0):
+                rays = [o + (x, 0, 0) for o in starts]
+                found = p.rayTestBatch(rays, [o + travel for o in rays], physicsClientId=c)
+                hit[x] = np.array([f[2] * 0.6 if f[0] >= 0 else np.nan for f in found])
+            both = ~np.isnan(hit[0.0]) & ~np.isnan(hit[1.0])
+            nearer_mm = (hit[0.0] - hit[1.0])[both] * 1000
+            assert np.isnan(hit[1.0][~np.isnan(hit[0.0])]).sum() == 0  # no ray through the hulls hits the mug
+            assert 0.5 < np.median(nearer_mm) < 1.5 and np.percentile(nearer_mm, 90) < 3.5, nearer_mm
+        down_the_axis = p.rayTest([1.0, 0, 0.3], [1.0, 0, -0.3], physicsClientId=c)[0]
+        assert down_the_axis[3][2] < 0.0086 + 0.0015  # the cup's floor, 8.6 mm up, and the margin
+
+
+@pytest.mark.parametrize("lying", [False, True])
+def test_capsules_are_drawn_where_they_collide(lying):
+    # TinyRenderer draws pybullet's own capsule coarsely: seen from the side, its collision shape
+    # covered a quarter more pixels than its render (989 of 4,167), and from above an upright
+    # one's cap was drawn 8 mm below where it collides. Drawn as a cylinder and two finely divided
+    # spheres (objects.drawn_as), the two agree but for a pixel's band along the outline.
+    spec = sim_objects.capsule(np.random.default_rng(0), lying=lying)
+    width, fov_deg = 200, 20
+    with DirectClient() as world:
+        c = world.client
+        collision, visual = sim_objects.part_shapes(c, spec.parts, (1, 0, 0, 1))
+        p.createMultiBody(0, collision, visual, basePosition=[0, 0, 0.5], physicsClientId=c)
+        for eye, up in (([0, 0, 1.0], [0, 1, 0]), ([0, -0.5, 0.5], [0, 0, 1]), ([0.5, 0, 0.5], [0, 0, 1])):
+            near, far = 0.1, 2.0
+            view = p.computeViewMatrix(eye, [0, 0, 0.5], up, physicsClientId=c)
+            projection = p.computeProjectionMatrixFOV(fov_deg, 1, near, far, physicsClientId=c)
+            _, _, _, zbuffer, seg = p.getCameraImage(
+                width, width, view, projection, renderer=p.ER_TINY_RENDERER, physicsClientId=c
+            )
+            z = np.reshape(zbuffer, (width, width))
+            drawn_depth = far * near / (far - (far - near) * z)
+            world_to_camera = np.array(view).reshape(4, 4).T[:3, :3]
+            f = width / 2 / np.tan(np.radians(fov_deg / 2))
+            u, v = np.meshgrid(np.arange(width) + 0.5, np.arange(width) + 0.5)
+            rays = np.stack([(u - width / 2) / f, -(v - width / 2) / f, -np.ones_like(u)], -1).reshape(-1, 3)
+            ends = np.asarray(eye) + 1.5 * rays @ world_to_camera
+            hits = []
+            for batch in np.array_split(ends, 5):  # rayTestBatch takes at most 16,384 rays
+                hits += p.rayTestBatch([eye] * len(batch), batch.tolist(), physicsClientId=c)
+            points = np.array([h[3] if h[0] >= 0 else (np.nan,) * 3 for h in hits])
+            collided_depth = -((points - eye) @ world_to_camera.T)[:, 2].reshape(width, width)
+            drawn, collided = np.reshape(seg, (width, width)) >= 0, ~np.isnan(collided_depth)
+            assert (collided & ~drawn).sum() < 0.07 * drawn.sum(), ((collided & ~drawn).sum(), drawn.sum())
+            error_mm = np.abs(drawn_depth - collided_depth)[drawn & collided] * 1000
+            assert np.median(error_mm) < 0.6 and np.percentile(error_mm, 90) < 2.5, np.percentile(error_mm, [50, 90])
+
+
 # The kinds that do not yet get grasps all on their objects, by view (issue 13; strict xfails).
 # None today. The mugs, duck and teddy seen 35 degrees off vertical get theirs since the search
 # grasps curved bodies across their contour (across_curved_body in search.cpp); the bin there
@@ -197,15 +273,16 @@ def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
             assert all(0.0 <= h - diameter / 2 <= 0.012 for h in heights), (seed, obj.name, heights)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own(seed):
+def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own():
     # The pile's objects touch: one component of the foreground. Split at the depth steps between
-    # them (ObjectRegions::split_at_steps), each gets its own object_id. Before the split, seed 0's
-    # 18 grasps fell on 3 object ids, one of them spanning 5 true objects (seed 1: 4 ids, one on 5).
-    # The candidates are read, not the grasps: an object whose every grasp is blocked gets none
-    # (select_fitting), which says nothing of the split. Now 5 ids each, none on more than 4 true
-    # objects. Same-height neighbours still join.
-    frame = frames("pile", seed)["qhigh"]
+    # them (ObjectRegions::split_at_steps), each gets its own object_id. Without the split, seed 0's
+    # candidates fall on 3 object ids, one of them spanning 5 true objects; with it, on 5 ids, none
+    # on more than 4 (same-height neighbours still join). The candidates are read, not the grasps:
+    # an object whose every grasp is blocked gets none (select_fitting), which says nothing of the
+    # split. (Seed 1's pile was a second case until the mug collided as its open cup and the pile
+    # settled otherwise; its candidates, and those of seeds 2-4, are the same with and without the
+    # split: measured in session 16 with the split switched off.)
+    frame = frames("pile", 0)["qhigh"]
     candidates = gf.find_candidates(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera())
     masks = object_masks(frame)
     true_objects = {}

@@ -20,19 +20,17 @@ body_id on every pixel it covers (`object_masks`).
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
-import pybullet_data
 
 from .client import DirectClient
 from .frame import SceneObject
+from .meshes import OPEN_MUG_COLLISION, UNIT_SPHERE, mesh_path
 from .placement import sample_placements
 from .scene import BLOCK_MASS_KG, TABLE_SIZE_M, TABLE_TOP_Z_M, Scene, block_shapes
 
-DATA = pybullet_data.getDataPath()
 GRIPPER_OPENING_M = 0.10  # what the objects are sized to fit, with room for the fingers' margins
 
 SETTLE_TIME_STEP_S = 1.0 / 240.0
@@ -59,8 +57,9 @@ class Part:
 
     geom "box": dims (sx, sy, sz); "cylinder" and "capsule": (radius, length) with the axis along
     the part's z (a capsule's length is its cylinder's, without the caps); "sphere": (radius,);
-    "mesh": dims is the scale (sx, sy, sz) of `mesh`, a file under pybullet_data, drawn with
-    `mesh` and collided with `collision_mesh` (pybullet takes each of its objects' convex hull).
+    "mesh": dims is the scale (sx, sy, sz) of `mesh`, a file under pybullet_data or one built by
+    `meshes` (`meshes.mesh_path`), drawn with `mesh` and collided with `collision_mesh` (pybullet
+    takes each of its objects' convex hull).
     """
 
     geom: str
@@ -87,28 +86,44 @@ def _shape_arrays(parts, collision):
         round_part = part.geom in ("cylinder", "capsule", "sphere")
         arrays["radii"].append(part.dims[0] if round_part else 0.0)
         arrays["lengths"].append(part.dims[1] if round_part and len(part.dims) > 1 else 0.0)
-        arrays["fileNames"].append(os.path.join(DATA, mesh) if part.geom == "mesh" else "")
+        arrays["fileNames"].append(mesh_path(mesh) if part.geom == "mesh" else "")
         arrays["meshScales"].append(list(part.dims) if part.geom == "mesh" else [1, 1, 1])
     return arrays
+
+
+def drawn_as(part):
+    """The parts a part is drawn as: itself, but a sphere as the finely divided UNIT_SPHERE mesh
+    scaled to it, and a capsule as its cylinder and two such spheres at its ends (meshes.py: the
+    renderer draws pybullet's own spheres and capsules coarsely, well inside what collides)."""
+    if part.geom == "sphere":
+        return (Part("mesh", (part.dims[0],) * 3, part.position, part.orientation, UNIT_SPHERE),)
+    if part.geom == "capsule":
+        radius, length = part.dims
+        axis = np.asarray(p.getMatrixFromQuaternion(part.orientation)).reshape(3, 3)[:, 2]
+        ends = [tuple(np.asarray(part.position) + side * length / 2 * axis) for side in (-1, 1)]
+        return (
+            Part("cylinder", (radius, length), part.position, part.orientation),
+            *(Part("mesh", (radius,) * 3, end, part.orientation, UNIT_SPHERE) for end in ends),
+        )
+    return (part,)
 
 
 def part_shapes(client, parts, rgba):
     """(collision, visual) shape ids of a body made of `parts` (at most MAX_PARTS)."""
     if not 1 <= len(parts) <= MAX_PARTS:
         raise ValueError(f"parts: a body has 1 to {MAX_PARTS} parts, got {len(parts)}")
-    positions = [list(part.position) for part in parts]
-    orientations = [list(part.orientation) for part in parts]
     collision = p.createCollisionShapeArray(
         **_shape_arrays(parts, True),
-        collisionFramePositions=positions,
-        collisionFrameOrientations=orientations,
+        collisionFramePositions=[list(part.position) for part in parts],
+        collisionFrameOrientations=[list(part.orientation) for part in parts],
         physicsClientId=client,
     )
+    drawn = [piece for part in parts for piece in drawn_as(part)]
     visual = p.createVisualShapeArray(
-        **_shape_arrays(parts, False),
-        rgbaColors=[list(rgba)] * len(parts),
-        visualFramePositions=positions,
-        visualFrameOrientations=orientations,
+        **_shape_arrays(drawn, False),
+        rgbaColors=[list(rgba)] * len(drawn),
+        visualFramePositions=[list(piece.position) for piece in drawn],
+        visualFrameOrientations=[list(piece.orientation) for piece in drawn],
         physicsClientId=client,
     )
     return collision, visual
@@ -271,7 +286,7 @@ def _mesh_extent(mesh, scale):
     """The axis-aligned bounding box (lo, hi) of a mesh at a scale, from a throwaway client."""
     with DirectClient() as world:
         shape = p.createCollisionShape(
-            p.GEOM_MESH, fileName=os.path.join(DATA, mesh), meshScale=[scale] * 3, physicsClientId=world.client
+            p.GEOM_MESH, fileName=mesh_path(mesh), meshScale=[scale] * 3, physicsClientId=world.client
         )
         body = p.createMultiBody(0.0, shape, physicsClientId=world.client)
         lo, hi = p.getAABB(body, physicsClientId=world.client)
@@ -289,8 +304,9 @@ def mesh_object(shape, mesh, collision_mesh, largest_m, rng, upright=(0.0, 0.0, 
 
 
 def mug(rng):
-    """pybullet_data's objects/mug.urdf meshes (a body about 0.7 of its 12.6 cm length, handle included)."""
-    return mesh_object("mug", "objects/mug.obj", "objects/mug_col.obj", float(rng.uniform(0.085, 0.10)), rng)
+    """pybullet_data's objects/mug.obj (a body about 0.7 of its 12.6 cm length, handle included),
+    collided as its open cup (meshes.OPEN_MUG_COLLISION), not as mug_col.obj's closed one."""
+    return mesh_object("mug", "objects/mug.obj", OPEN_MUG_COLLISION, float(rng.uniform(0.085, 0.10)), rng)
 
 
 def duck(rng):
