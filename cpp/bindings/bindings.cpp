@@ -704,6 +704,10 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("finger_depth_m", &Config::finger_depth_m, "fingertips close this far below the contacts")
         .def_readwrite("finger_length_m", &Config::finger_length_m,
                        "a finger's length, tip to palm: the clearance test reads its path this high above the tips")
+        .def_readwrite("palm_width_m", &Config::palm_width_m,
+                       "the palm's extent along the closing line, above the fingers; 0: no palm")
+        .def_readwrite("approach_distance_m", &Config::approach_distance_m,
+                       "how far back along the approach the gripper starts: the palm's path is read from there")
         .def_readwrite("min_closing_depth_m", &Config::min_closing_depth_m,
                        "fingers stopped higher than this below the contacts fail clearance")
         .def_readwrite("clearance_margin_m", &Config::clearance_margin_m, "each pad opens this far outside its contact")

@@ -98,6 +98,8 @@ class Config(metaclass=_Pybind11Type):
     finger_thickness_m: float
     finger_depth_m: float
     finger_length_m: float
+    palm_width_m: float
+    approach_distance_m: float
     min_closing_depth_m: float
     clearance_margin_m: float
     finger_pad_width_px: float

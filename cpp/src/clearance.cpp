@@ -149,6 +149,43 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const auto sweep = [&](double inner, double outer) { return Sweep{inner - pitch, outer + t + pitch}; };
     const double half_width = w / 2.0 + pitch;
 
+    // Calls visit(q) for each reading q (in the grasp frame) on a pixel onto which the box
+    // [x0, x1] x [-half_y, half_y] x [z0, z1] of the grasp frame projects and that may lie in the
+    // box's footprint above its deepest face (q.z < z1): with the approach away from the camera,
+    // such a reading is nearer the camera than the footprint's deepest corner, so a farther one
+    // (the table, the grasped object's top: most of a palm's 3,000-10,000 pixels) is skipped on
+    // its depth alone. False when the box reaches behind the camera or out of all reach; stops
+    // early when visit returns false.
+    const auto for_each_reading = [&](double x0, double x1, double half_y, double z0, double z1, const auto& visit) {
+        Polygon corners;
+        double nearer_than = HUGE_VAL;
+        if (approach.z() > 0.0) {
+            nearer_than = -HUGE_VAL;
+            for (const double x : {x0, x1}) {
+                for (const double y : {-half_y, half_y}) {
+                    nearer_than = std::max(nearer_than, (origin + x * closing + y * across + z1 * approach).z());
+                }
+            }
+        }
+        for (const double x : {x0, x1}) {
+            for (const double y : {-half_y, half_y}) {
+                for (const double z : {z0, z1}) {
+                    const Eigen::Vector3d p = origin + x * closing + y * across + z * approach;
+                    if (!(p.z() > 0.0)) return false;  // the path reaches behind the camera
+                    const Eigen::Vector2d pixel = project(camera, p);
+                    if (!(pixel.cwiseAbs().maxCoeff() <= kFar)) return false;  // out of all reach
+                    corners.add(pixel);
+                }
+            }
+        }
+        for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, [&](int u, int v) {
+            const double z = depth.at(v, u);
+            if (!(z < nearer_than) || !valid_depth(z)) return true;
+            const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
+            return visit(Eigen::Vector3d(z * ray - shift));            // the reading in the grasp frame
+        });
+        return true;
+    };
     // Calls strike(obstacle) for each reading under either finger's path with its inner face
     // anywhere from `inner` to `outer` out from the origin: the region both fingers sweep. False
     // when a path reaches behind the camera or out of all reach (then no opening passes); stops
@@ -156,38 +193,55 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     const auto scan = [&](double inner, double outer, const auto& strike) {
         const Sweep swept = sweep(inner, outer);
         for (const double side : {-1.0, 1.0}) {
-            Polygon corners;
-            for (const double x : {swept.from, swept.to}) {
-                for (const double y : {-half_width, half_width}) {
-                    for (const double z : {top, d}) {
-                        const Eigen::Vector3d p = origin + side * x * closing + y * across + z * approach;
-                        if (!(p.z() > 0.0)) return false;  // the finger's path reaches behind the camera
-                        const Eigen::Vector2d pixel = project(camera, p);
-                        if (!(pixel.cwiseAbs().maxCoeff() <= kFar)) return false;  // out of all reach
-                        corners.add(pixel);
-                    }
-                }
-            }
             bool more = true;
-            for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, [&](int u, int v) {
-                const double z = depth.at(v, u);
-                if (!valid_depth(z)) return true;
-                const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
-                const Eigen::Vector3d q = z * ray - shift;                 // the reading in the grasp frame
-                // What a finger would strike on its way down: a reading in its footprint (the box's
-                // extent across the approach) above its tip's deepest point. A reading beside the
-                // footprint that only hides part of the path from the camera (the grasped body seen
-                // along a ray tilted from the approach, mostly) is not, nor is one in the closing
-                // stroke between the pad and the contact, which the pad meets as it closes.
-                const double out = side * q.x();
-                if (out < swept.from || out > swept.to || std::abs(q.y()) > half_width || q.z() >= d) return true;
-                more = strike(Obstacle{out, q.z()});
-                return more;
-            });
+            const bool seen =
+                for_each_reading(side * swept.from, side * swept.to, half_width, top, d, [&](const Eigen::Vector3d& q) {
+                    // What a finger would strike on its way down: a reading in its footprint (the box's
+                    // extent across the approach) above its tip's deepest point. A reading beside the
+                    // footprint that only hides part of the path from the camera (the grasped body seen
+                    // along a ray tilted from the approach, mostly) is not, nor is one in the closing
+                    // stroke between the pad and the contact, which the pad meets as it closes.
+                    const double out = side * q.x();
+                    if (out < swept.from || out > swept.to || std::abs(q.y()) > half_width || q.z() >= d) return true;
+                    more = strike(Obstacle{out, q.z()});
+                    return more;
+                });
+            if (!seen) return false;
             if (!more) break;
         }
         return true;
     };
+    // The palm, palm_width_m along the closing line and the pads' width across it, its underside
+    // finger_length_m above the tips, comes down the approach from approach_distance_m back and
+    // stops on the first reading in its footprint above that underside's final place: the tips
+    // then end finger_length_m below the reading. (A low camera sees a tall neighbour beside the
+    // grasp that the fingers pass but the palm, twice as wide as the opening, strikes; a tilted
+    // approach starts the gripper over what stands beside the object.) Returns how far below the
+    // contacts the palm lets the tips get, at most d. The part of its path behind the camera
+    // (a close camera: 16 cm of path is more than some see), where no reading lies, is left out.
+    const auto palm_limit = [&]() {
+        double limit = d;
+        if (!(config.palm_width_m > 0.0)) return limit;
+        const double half_x = config.palm_width_m / 2.0 + pitch, underside = d - config.finger_length_m;
+        double from = underside - config.approach_distance_m;
+        if (approach.z() > 0.0) {  // going back along the approach comes nearer the camera
+            constexpr double kNearestM = 0.01;
+            for (const double x : {-half_x, half_x}) {
+                for (const double y : {-half_width, half_width}) {
+                    const double base = (origin + x * closing + y * across).z();
+                    from = std::max(from, (kNearestM - base) / approach.z());
+                }
+            }
+        }
+        if (!(from < underside)) return limit;
+        for_each_reading(-half_x, half_x, half_width, from, underside, [&](const Eigen::Vector3d& q) {
+            if (std::abs(q.x()) > half_x || std::abs(q.y()) > half_width || q.z() >= underside) return true;
+            limit = std::min(limit, q.z() + config.finger_length_m);
+            return limit > 0.0;
+        });
+        return limit;
+    };
+
     // How far down fingers opened to 2 * half get, among the obstacles.
     const auto depth_at = [&](const std::vector<Obstacle>& obstacles, double half) {
         const Sweep finger = sweep(half, half);
@@ -226,7 +280,8 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
         }
     }
     if (pre != nominal) report_opening(pre);
-    fit.free = std::max(0.0, free);
+    // The palm can only stop fingers that get below the contacts (its path is 5x theirs in pixels).
+    fit.free = std::max(0.0, free > 0.0 ? std::min(free, palm_limit()) : free);
     return fit;
 }
 

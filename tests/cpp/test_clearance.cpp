@@ -298,7 +298,8 @@ TEST(Clearance, ATallPostThatHidesAFingersPathFromTheCameraIsNotInItsWay) {
     // beyond the finger's outer face: the rays over the post's top lean outwards and go on to
     // cross the finger's path deeper down, but the post stands beside the path.
     Scene s = block_and({});
-    const Config config;
+    Config config;
+    config.palm_width_m = 0.0;  // the fingers alone: the palm, twice as wide, meets the post (ThePalm... below)
     s.boxes[0].u += 90;
     const Box b = s.boxes[0];
     const Camera camera = test::camera_for(s, kFx);
@@ -334,7 +335,8 @@ TEST(Clearance, APostInAFingersPathAboveThePadBlocksWhereverTheCameraSeesIt) {
     // session 13) misses it.
     Scene s = block_and({});
     Config config;
-    s.cols = 360;  // room for the post's top, beyond the block
+    config.palm_width_m = 0.0;  // the fingers alone
+    s.cols = 360;               // room for the post's top, beyond the block
     s.boxes[0].u = (s.cols - 1) / 2.0 + 90;
     const Box b = s.boxes[0];
     const Camera camera = test::camera_for(s, kFx);
@@ -349,6 +351,35 @@ TEST(Clearance, APostInAFingersPathAboveThePadBlocksWhereverTheCameraSeesIt) {
     EXPECT_DOUBLE_EQ(seen.closing_depth_m, 0.0);
     config.finger_length_m = 2.0 * config.finger_depth_m;  // the pad's box alone
     EXPECT_TRUE(checked(s, config).clearance_passed);
+}
+
+TEST(Clearance, ThePalmMeetsATallNeighbourBesideTheFingers) {
+    // A neighbour 1 cm wide, 1 cm beyond the +u finger's outer face (4.7-5.7 cm out from the
+    // grasp's origin): outside both fingers' footprints, inside the palm's (6.2 cm a side). The
+    // palm's underside is finger_length_m (6 cm) above the tips, 4.5 cm above the contacts.
+    Scene s = block_and({});
+    Config config;
+    const double beside = config.clearance_margin_m + config.finger_thickness_m + 0.01;
+    const auto with_neighbour = [&](double gap_m, double height_m) {
+        s.boxes.resize(1);
+        s.boxes.push_back(neighbour(s, gap_m, 0.01, height_m));
+        s.render();
+        return checked(s, config);
+    };
+    // 6 cm taller than the block: the palm meets its top when the tips are level with the contacts.
+    const Candidate tall = with_neighbour(beside, 0.11);
+    EXPECT_FALSE(tall.clearance_passed);
+    EXPECT_NEAR(tall.closing_depth_m, 0.0, 1e-3);
+    // 5 cm taller: the tips get 1 cm below the contacts, deep enough to hold.
+    const Candidate taller_by_5 = with_neighbour(beside, 0.10);
+    EXPECT_TRUE(taller_by_5.clearance_passed);
+    EXPECT_NEAR(taller_by_5.closing_depth_m, 0.01, 1e-3);
+    // 4 cm taller: below the palm's underside when the tips are at full depth.
+    EXPECT_DOUBLE_EQ(with_neighbour(beside, 0.09).closing_depth_m, config.finger_depth_m);
+    // Beyond the palm's end (6.5 cm out), or with no palm, even the tallest is out of the way.
+    EXPECT_DOUBLE_EQ(with_neighbour(0.045, 0.11).closing_depth_m, config.finger_depth_m);
+    config.palm_width_m = 0.0;
+    EXPECT_DOUBLE_EQ(with_neighbour(beside, 0.11).closing_depth_m, config.finger_depth_m);
 }
 
 TEST(Clearance, BinWallBlocksTheGraspTowardsItButNotTheOneAlongIt) {
@@ -493,6 +524,19 @@ TEST(ClearanceConfig, RejectsAFingerShorterThanItsClosingDepthNamingTheField) {
     expect_rejection_naming(c, "finger_length_m");
     c.finger_length_m = 0.0;
     expect_rejection_naming(c, "finger_length_m");
+}
+
+TEST(ClearanceConfig, RejectsANegativePalmOrApproachNamingTheField) {
+    Config c;
+    c.palm_width_m = -0.01;
+    expect_rejection_naming(c, "palm_width_m");
+    c = Config{};
+    c.palm_width_m = 0.0;  // no palm
+    EXPECT_EQ(rejection(c), "");
+    c.approach_distance_m = std::nan("");
+    expect_rejection_naming(c, "approach_distance_m");
+    c.approach_distance_m = -0.1;
+    expect_rejection_naming(c, "approach_distance_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {

@@ -764,6 +764,8 @@ Config unusual_config() {
     c.finger_thickness_m = 0.01;
     c.finger_depth_m = 0.02;
     c.finger_length_m = 0.08;
+    c.palm_width_m = 0.15;
+    c.approach_distance_m = 0.2;
     c.min_closing_depth_m = 0.007;
     c.clearance_margin_m = 0.008;
     c.finger_pad_width_px = 20.0;
@@ -794,7 +796,7 @@ TEST(ConfigJson, WritesEveryFieldByItsCppName) {
     EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
     EXPECT_EQ(j.at("grasps_per_object"), 2);
     EXPECT_EQ(j.at("max_pixels"), 50'000'000);
-    EXPECT_EQ(j.size(), 38u);  // every field of Config: update with it
+    EXPECT_EQ(j.size(), 40u);  // every field of Config: update with it
 }
 
 TEST(ConfigJson, MissingKeysKeepTheDefaults) {

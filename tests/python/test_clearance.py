@@ -24,6 +24,8 @@ def test_config_describes_the_gripper_in_metres():
     # scenes and the real frames).
     assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, False)
     assert c.min_closing_depth_m == 0.005
+    # The palm across the fingers' tops, and where the gripper starts: the trials' gripper's.
+    assert (c.palm_width_m, c.approach_distance_m) == (0.124, 0.10)
     c.require_clearance = True
     back = gf.Config.from_json(c.to_json())
     assert back.finger_depth_m == c.finger_depth_m and back.require_clearance
@@ -37,6 +39,8 @@ def test_config_describes_the_gripper_in_metres():
         ("finger_depth_m", 0.0),
         ("min_closing_depth_m", 0.0),
         ("min_closing_depth_m", 0.02),
+        ("palm_width_m", -0.01),
+        ("approach_distance_m", float("nan")),
     ],
     ids=[
         "pad wider than the opening",
@@ -44,6 +48,8 @@ def test_config_describes_the_gripper_in_metres():
         "zero depth",
         "zero minimum closing depth",
         "minimum closing depth below the fingertips",
+        "negative palm",
+        "no approach distance",
     ],
 )
 def test_an_impossible_gripper_raises_naming_the_field(field, value):

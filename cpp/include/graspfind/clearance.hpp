@@ -20,6 +20,12 @@
 // of the path from the camera (the grasped body seen along rays tilted from the approach), nor missing readings. The
 // readings tested are those onto which each finger's path from finger_depth_m above the contacts down to finger_depth_m
 // below projects.
+// The palm (palm_width_m along x, the pads' width along y, its underside finger_length_m above the
+// tips) comes down the same approach from approach_distance_m back (the pre-grasp pose) and stops on
+// the first reading in its footprint above its underside's final place: the tips then end
+// finger_length_m below that reading, so a neighbour or a wall more than finger_length_m -
+// finger_depth_m above the contacts within the palm's width limits the closing depth. The part of its
+// path behind the camera (a close camera), where no reading lies, is left out.
 // A reading samples a pixel's footprint, so the surface it saw may reach up to a pixel beyond it
 // (a curved flank's widest line lies between two readings): each finger's box is tested grown by
 // a pixel's pitch at the grasp's depth along x and y, on every pixel.

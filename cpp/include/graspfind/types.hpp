@@ -160,6 +160,12 @@ struct Config {
     double finger_depth_m = 0.015;      //!< how far below the contacts the fingertips close
     //! A finger's length, tip to palm: the path the clearance test reads runs this high above the tips.
     double finger_length_m = 0.06;
+    //! The palm's extent along the closing line, above the fingers (the fingers' span at the
+    //! maximum opening: 0.10 + 2 x 0.012); 0: no palm. The clearance test reads its path too.
+    double palm_width_m = 0.124;
+    //! How far back along its approach the gripper starts (its pre-grasp pose): the palm's path
+    //! the clearance test reads runs from there down to where the palm stops.
+    double approach_distance_m = 0.10;
     //! Fingers stopped by something higher than this below the contacts cannot hold: clearance fails.
     double min_closing_depth_m = 0.005;
     //! each pad opens this far outside its contact before descending (up to twice as far: clearance.hpp)

@@ -193,6 +193,8 @@ const std::vector<std::pair<const char*, double Config::*>>& double_fields() {
         {"finger_thickness_m", &Config::finger_thickness_m},
         {"finger_depth_m", &Config::finger_depth_m},
         {"finger_length_m", &Config::finger_length_m},
+        {"palm_width_m", &Config::palm_width_m},
+        {"approach_distance_m", &Config::approach_distance_m},
         {"min_closing_depth_m", &Config::min_closing_depth_m},
         {"clearance_margin_m", &Config::clearance_margin_m},
         {"finger_pad_width_px", &Config::finger_pad_width_px},
