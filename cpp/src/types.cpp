@@ -132,8 +132,8 @@ void validate(const Config& c) {
     require(positive(c.finger_length_m) && c.finger_length_m >= c.finger_depth_m, "finger_length_m",
             "positive, finite and at least finger_depth_m (the tips reach below the contacts)", c.finger_length_m);
     require(non_negative(c.palm_width_m), "palm_width_m", "non-negative and finite (0: no palm)", c.palm_width_m);
-    require(non_negative(c.approach_distance_m) && c.approach_distance_m <= 10.0, "approach_distance_m",
-            "in [0, 10] m", c.approach_distance_m);
+    require(non_negative(c.approach_distance_m) && c.approach_distance_m <= 10.0, "approach_distance_m", "in [0, 10] m",
+            c.approach_distance_m);
     require(positive(c.min_closing_depth_m) && c.min_closing_depth_m <= c.finger_depth_m, "min_closing_depth_m",
             "positive and at most finger_depth_m", c.min_closing_depth_m);
     require(non_negative(c.clearance_margin_m), "clearance_margin_m", "non-negative and finite", c.clearance_margin_m);
