@@ -90,9 +90,10 @@ std::optional<Eigen::Vector3d> normal_between(const DepthView& depth, const Came
             if (const auto p = reading(i, j / static_cast<double>(steps) - 0.5)) points.push_back(*p);
         }
     }
-    // The straddled surface, not what lies beyond it: readings within a slope of 1 in 2 (the
-    // steepest the search grasps, max_surface_slope) over the square's half diagonal of the middle
-    // line's median depth, plus 3 robust sigmas of that line's own spread (the noise).
+    // The straddled surface, not what lies beyond it: readings within a slope of 1 in 2 (27
+    // degrees; a steeper surface keeps its readings nearer the middle line) over the square's half
+    // diagonal of the middle line's median depth, plus 3 robust sigmas of that line's own spread
+    // (the noise).
     std::vector<double> line;
     for (int i = 0; i <= steps; ++i) {
         if (const auto p = reading(i, 0.0)) line.push_back(p->z());

@@ -125,7 +125,10 @@ struct Config {
     // default: cans, mugs and the rounded parts of irregular objects pass, corners do not.
     double contact_length_m = 0.008;
     double contact_length_px = 8.0;  //!< without a camera (about 0.008 m at max_opening_px's scale)
-    double max_surface_slope = 0.5;  //!< rad; with a camera, grasped surfaces within this of the table
+    // rad; with a camera, the surfaces grasped across lie within this of the table: tops, not sides.
+    // 45 degrees, where side_graspable's views split them too (search.cpp); at 0.5 (28.6 degrees)
+    // a bowl's rim leaning 30 degrees was a side wherever a pixel is finer than 1 mm (qlow).
+    double max_surface_slope = 0.78539816339744831;  // pi / 4
     ObjectTest object_test = ObjectTest::foreground;
     std::vector<HueRange> object_hues = {{345.0, 15.0}, {15.0, 40.0}, {40.0, 70.0}};  //!< red, orange, yellow
     double min_saturation = 0.35;           //!< HSV saturation in [0, 1] of an object's colour
