@@ -711,6 +711,8 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readwrite("min_closing_depth_m", &Config::min_closing_depth_m,
                        "fingers stopped higher than this below the contacts fail clearance")
         .def_readwrite("clearance_margin_m", &Config::clearance_margin_m, "each pad opens this far outside its contact")
+        .def_readwrite("lateral_margin_m", &Config::lateral_margin_m,
+                       "each pad's footprint grows by at least this across the closing line")
         .def_readwrite("finger_pad_width_px", &Config::finger_pad_width_px, "without a camera")
         .def_readwrite("finger_thickness_px", &Config::finger_thickness_px, "without a camera")
         .def_readwrite("clearance_margin_px", &Config::clearance_margin_px, "without a camera")

@@ -102,6 +102,7 @@ class Config(metaclass=_Pybind11Type):
     approach_distance_m: float
     min_closing_depth_m: float
     clearance_margin_m: float
+    lateral_margin_m: float
     finger_pad_width_px: float
     finger_thickness_px: float
     clearance_margin_px: float

@@ -147,7 +147,10 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
         double from, to;
     };
     const auto sweep = [&](double inner, double outer) { return Sweep{inner - pitch, outer + t + pitch}; };
-    const double half_width = w / 2.0 + pitch;
+    // Across the closing line the pad has no margin of its own but this: where the hand lands is
+    // known to a millimetre or two (calibration, the arm), however fine the pixels. At 1280 x 960
+    // a pixel's pitch alone (0.7 mm) let a pad beside a mug's handle graze its body.
+    const double half_width = w / 2.0 + std::max(pitch, config.lateral_margin_m);
 
     // Calls visit(q) for each reading q (in the grasp frame) on a pixel onto which the box
     // [x0, x1] x [-half_y, half_y] x [z0, z1] of the grasp frame projects and that may lie in the
@@ -215,7 +218,7 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     // finger_length_m above the tips, comes down the approach from approach_distance_m back and
     // stops on the first reading in its footprint above that underside's final place: the tips
     // then end finger_length_m below the reading. (A low camera sees a tall neighbour beside the
-    // grasp that the fingers pass but the palm, twice as wide as the opening, strikes; a tilted
+    // grasp that the fingers pass but the palm, as wide as the widest opening, strikes; a tilted
     // approach starts the gripper over what stands beside the object.) Returns how far below the
     // contacts the palm lets the tips get, at most d. The part of its path behind the camera
     // (a close camera: 16 cm of path is more than some see), where no reading lies, is left out.

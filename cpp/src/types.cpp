@@ -137,6 +137,7 @@ void validate(const Config& c) {
     require(positive(c.min_closing_depth_m) && c.min_closing_depth_m <= c.finger_depth_m, "min_closing_depth_m",
             "positive and at most finger_depth_m", c.min_closing_depth_m);
     require(non_negative(c.clearance_margin_m), "clearance_margin_m", "non-negative and finite", c.clearance_margin_m);
+    require(non_negative(c.lateral_margin_m), "lateral_margin_m", "non-negative and finite", c.lateral_margin_m);
     require(positive(c.finger_pad_width_px) && c.finger_pad_width_px <= c.max_opening_px, "finger_pad_width_px",
             "positive and at most max_opening_px (the pad is wider than the opening)", c.finger_pad_width_px);
     require(positive(c.finger_thickness_px) && c.finger_thickness_px <= 1e5, "finger_thickness_px", "in (0, 1e5]",

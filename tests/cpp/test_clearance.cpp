@@ -278,19 +278,40 @@ TEST(Clearance, APixelWideObstacleUnderAFingerBlocks) {
     }
 }
 
-TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {
+namespace {
+
+// The block and a post as tall as it beside the outer (+u) finger's footprint along v, its near
+// side `clear_m` beyond the pad's side (its first reading up to a pixel further).
+Scene post_beside_the_pad(const Config& config, double clear_m) {
     Scene s = block_and({});
-    const Config config;
-    // A post as tall as the block beside the outer finger's footprint along v, 3 mm clear of it.
     const Box b = s.boxes[0];
     const double finger_u = b.u + b.size_u / 2 + px(config.clearance_margin_m + config.finger_thickness_m / 2);
-    const double post_v = b.v + px(config.finger_pad_width_m / 2 + 0.003 + 0.0025);
+    const double post_v = b.v + px(config.finger_pad_width_m / 2 + clear_m + 0.0025);
     s.boxes.push_back(Box{finger_u, post_v, px(config.finger_thickness_m), px(0.005), 0.0, 0.05});
     s.render();
+    return s;
+}
+
+}  // namespace
+
+TEST(Clearance, AReadingBesideTheFootprintDoesNotBlock) {
+    const Config config;
+    Scene s = post_beside_the_pad(config, 0.003);
     EXPECT_TRUE(checked(s, config).clearance_passed);
-    s.boxes.back().v = b.v + px(config.finger_pad_width_m / 2);  // half of it in the footprint: it blocks
+    s.boxes.back().v = s.boxes[0].v + px(config.finger_pad_width_m / 2);  // half of it in the footprint: it blocks
     s.render();
     EXPECT_FALSE(checked(s, config).clearance_passed);
+}
+
+TEST(Clearance, APostBesideThePadWithinTheLateralMarginBlocks) {
+    // 2 mm clear of the pad's side (its first reading 2-3.1 mm): beyond a pixel's pitch (1.1 mm),
+    // within a lateral margin of 4 mm.
+    Config config;
+    config.lateral_margin_m = 0.004;
+    const Scene s = post_beside_the_pad(config, 0.002);
+    EXPECT_FALSE(checked(s, config).clearance_passed);
+    config.lateral_margin_m = 0.0;  // a pixel's pitch alone
+    EXPECT_TRUE(checked(s, config).clearance_passed);
 }
 
 TEST(Clearance, ATallPostThatHidesAFingersPathFromTheCameraIsNotInItsWay) {
@@ -537,6 +558,9 @@ TEST(ClearanceConfig, RejectsANegativePalmOrApproachNamingTheField) {
     expect_rejection_naming(c, "approach_distance_m");
     c.approach_distance_m = -0.1;
     expect_rejection_naming(c, "approach_distance_m");
+    c = Config{};
+    c.lateral_margin_m = -0.001;
+    expect_rejection_naming(c, "lateral_margin_m");
 }
 
 TEST(ClearanceConfig, RejectsAZeroDepthNamingTheField) {

@@ -768,6 +768,7 @@ Config unusual_config() {
     c.approach_distance_m = 0.2;
     c.min_closing_depth_m = 0.007;
     c.clearance_margin_m = 0.008;
+    c.lateral_margin_m = 0.003;
     c.finger_pad_width_px = 20.0;
     c.finger_thickness_px = 6.0;
     c.clearance_margin_px = 5.0;
@@ -796,7 +797,7 @@ TEST(ConfigJson, WritesEveryFieldByItsCppName) {
     EXPECT_EQ(j.at("object_hues"), Json::parse("[[345.0, 15.0], [15.0, 40.0], [40.0, 70.0]]"));
     EXPECT_EQ(j.at("grasps_per_object"), 2);
     EXPECT_EQ(j.at("max_pixels"), 50'000'000);
-    EXPECT_EQ(j.size(), 40u);  // every field of Config: update with it
+    EXPECT_EQ(j.size(), 41u);  // every field of Config: update with it
 }
 
 TEST(ConfigJson, MissingKeysKeepTheDefaults) {

@@ -25,7 +25,7 @@ def test_config_describes_the_gripper_in_metres():
     assert (c.finger_depth_m, c.clearance_margin_m, c.require_clearance) == (0.015, 0.005, False)
     assert c.min_closing_depth_m == 0.005
     # The palm across the fingers' tops, and where the gripper starts: the trials' gripper's.
-    assert (c.palm_width_m, c.approach_distance_m) == (0.124, 0.10)
+    assert (c.palm_width_m, c.approach_distance_m, c.lateral_margin_m) == (0.124, 0.10, 0.002)
     c.require_clearance = True
     back = gf.Config.from_json(c.to_json())
     assert back.finger_depth_m == c.finger_depth_m and back.require_clearance
@@ -41,6 +41,7 @@ def test_config_describes_the_gripper_in_metres():
         ("min_closing_depth_m", 0.02),
         ("palm_width_m", -0.01),
         ("approach_distance_m", float("nan")),
+        ("lateral_margin_m", -0.001),
     ],
     ids=[
         "pad wider than the opening",
@@ -50,6 +51,7 @@ def test_config_describes_the_gripper_in_metres():
         "minimum closing depth below the fingertips",
         "negative palm",
         "no approach distance",
+        "negative lateral margin",
     ],
 )
 def test_an_impossible_gripper_raises_naming_the_field(field, value):

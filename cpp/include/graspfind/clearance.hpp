@@ -28,7 +28,8 @@
 // path behind the camera (a close camera), where no reading lies, is left out.
 // A reading samples a pixel's footprint, so the surface it saw may reach up to a pixel beyond it
 // (a curved flank's widest line lies between two readings): each finger's box is tested grown by
-// a pixel's pitch at the grasp's depth along x and y, on every pixel.
+// a pixel's pitch at the grasp's depth along x and y, on every pixel, and across the closing line
+// (y) by at least lateral_margin_m: where the hand lands is known only to a millimetre or two.
 //
 // Without a camera the same test runs in pixels: the fingers are rectangles finger_thickness_px
 // by finger_pad_width_px beyond the inner faces at +-(width_px + 2 * clearance_margin_px) / 2

@@ -173,6 +173,8 @@ struct Config {
     double min_closing_depth_m = 0.005;
     //! each pad opens this far outside its contact before descending (up to twice as far: clearance.hpp)
     double clearance_margin_m = 0.005;
+    //! each pad's footprint grows by at least this across the closing line (and by a pixel's pitch)
+    double lateral_margin_m = 0.002;
     double finger_pad_width_px = 14.0;  //!< without a camera (0.02 m at the report's qhigh scale)
     double finger_thickness_px = 8.0;   //!< without a camera
     double clearance_margin_px = 4.0;   //!< without a camera

@@ -197,6 +197,7 @@ const std::vector<std::pair<const char*, double Config::*>>& double_fields() {
         {"approach_distance_m", &Config::approach_distance_m},
         {"min_closing_depth_m", &Config::min_closing_depth_m},
         {"clearance_margin_m", &Config::clearance_margin_m},
+        {"lateral_margin_m", &Config::lateral_margin_m},
         {"finger_pad_width_px", &Config::finger_pad_width_px},
         {"finger_thickness_px", &Config::finger_thickness_px},
         {"clearance_margin_px", &Config::clearance_margin_px},
