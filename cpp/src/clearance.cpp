@@ -161,19 +161,13 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     // early when visit returns false.
     const auto for_each_reading = [&](double x0, double x1, double half_y, double z0, double z1, const auto& visit) {
         Polygon corners;
-        double nearer_than = HUGE_VAL;
-        if (approach.z() > 0.0) {
-            nearer_than = -HUGE_VAL;
-            for (const double x : {x0, x1}) {
-                for (const double y : {-half_y, half_y}) {
-                    nearer_than = std::max(nearer_than, (origin + x * closing + y * across + z1 * approach).z());
-                }
-            }
-        }
+        double nearer_than = approach.z() > 0.0 ? -HUGE_VAL : HUGE_VAL;
         for (const double x : {x0, x1}) {
             for (const double y : {-half_y, half_y}) {
+                const Eigen::Vector3d base = origin + x * closing + y * across;
+                if (approach.z() > 0.0) nearer_than = std::max(nearer_than, (base + z1 * approach).z());
                 for (const double z : {z0, z1}) {
-                    const Eigen::Vector3d p = origin + x * closing + y * across + z * approach;
+                    const Eigen::Vector3d p = base + z * approach;
                     if (!(p.z() > 0.0)) return false;  // the path reaches behind the camera
                     const Eigen::Vector2d pixel = project(camera, p);
                     if (!(pixel.cwiseAbs().maxCoeff() <= kFar)) return false;  // out of all reach

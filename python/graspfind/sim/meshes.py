@@ -52,7 +52,7 @@ def open_mug_pieces(sectors=24):
     the wall's profile at both sector ends: between them the mesh's faces are planes, so the hull
     is the sector, exactly), the base (every vertex of the body at or below the cup's floor), and
     `mug_col.obj`'s five hulls of the handle, which follow the handle's visual vertices."""
-    (body,) = read_obj_vertices(os.path.join(DATA, "objects", "mug.obj")).values()
+    (body,) = read_obj_vertices(mesh_path("objects/mug.obj")).values()
     radius = np.hypot(body[:, 0], body[:, 1])
     angle = np.arctan2(body[:, 1], body[:, 0])
     on_body = radius <= 0.0415  # the body's outer radius is 0.041; the handle lies beyond 0.045
@@ -70,7 +70,7 @@ def open_mug_pieces(sectors=24):
         pieces.append(lifted[wall & (into >= -1e-6) & (into <= 2 * np.pi / sectors + 1e-6)])
     below = on_body & (body[:, 2] <= floor_z + 1e-6)
     pieces.append(np.vstack([body[below], lifted[below]]))
-    collision = read_obj_vertices(os.path.join(DATA, "objects", "mug_col.obj"))
+    collision = read_obj_vertices(mesh_path("objects/mug_col.obj"))
     pieces += [points for name, points in collision.items() if name.startswith("handle")]
     return pieces
 
