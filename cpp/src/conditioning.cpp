@@ -1,7 +1,9 @@
 #include "graspfind/conditioning.hpp"
 
+#include "cpu.hpp"
 #include "graspfind/depth.hpp"
 #include "graspfind/gradient.hpp"
+#include "kernels/smoothing_avx2.hpp"
 #include "statistics.hpp"
 
 #include <algorithm>
@@ -274,24 +276,68 @@ FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vec
 namespace {
 
 // A row's window means blended in: each pixel that has a reading, is away from the edges (keep
-// is 0) and has readings in its window takes their mean. `sum` and `count` are the row's
-// exclusive prefix sums over its padded column sums, so a window's are two differences (unsigned:
-// a prefix may wrap, a difference of two is exact); with `full_windows` every window has side^2
-// readings and `count` is not read. Arithmetic, not a branch, and restrict pointers, so that the
-// loop vectorises: w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z is
-// then exactly one of the two (both finite: n >= 1 where a mean is taken).
-template <bool full_windows>
-void blend_row(float* __restrict row, const std::uint32_t* __restrict sum, const std::uint32_t* __restrict count,
-               const std::uint8_t* __restrict keep, int cols, int side) {
+// is 0) and has readings in its window takes their mean. `sum` and `count` are the row's padded
+// column sums, so a window's are the sums of `side` of them (exact in int32: the units are held
+// so that side^2 of them fit); with `full_windows` every window has side^2 readings and `count`
+// is not read. kSide is side where it is known when compiling (the inner sum then unrolls and the
+// loop over the row vectorises; a running prefix sum, serial, was a third of the smoothing), 0
+// where it is not. Arithmetic, not a branch, and restrict pointers, so that the loop vectorises:
+// w is 1 where the pixel takes the mean, else 0, and w * mean + (1 - w) * z is then exactly one
+// of the two (both finite: n >= 1 where a mean is taken).
+template <bool full_windows, int kSide>
+void blend_row(float* __restrict row, const std::int32_t* __restrict sum, const std::int32_t* __restrict count,
+               const std::uint8_t* __restrict keep, int first, int cols, int side) {
+    const int width = kSide > 0 ? kSide : side;
     const auto unit = static_cast<float>(kWindowSumUnitM);
-    for (int c = 0; c < cols; ++c) {
-        const auto s = static_cast<float>(static_cast<std::int32_t>(sum[c + side] - sum[c]));
-        const auto n = full_windows ? static_cast<float>(side * side)
-                                    : static_cast<float>(static_cast<std::int32_t>(count[c + side] - count[c]));
+    const float full_scale = unit / static_cast<float>(side * side);
+    for (int c = first; c < cols; ++c) {
+        std::int32_t window_sum = 0, window_count = 0;
+        for (int k = 0; k < width; ++k) {
+            window_sum += sum[c + k];
+            if constexpr (!full_windows) window_count += count[c + k];
+        }
+        const auto s = static_cast<float>(window_sum);
+        // A full window's mean by a multiply: a division a pixel was half of a noisy frame's
+        // smoothing, and most windows are full even in the rows with holes.
+        const bool full = full_windows || window_count == side * side;
+        const auto n = full_windows ? 1.0f : static_cast<float>(window_count);
         const float z = row[c];
         const float w = static_cast<float>(z > 0.0f) * static_cast<float>(keep[c] == 0) * static_cast<float>(n > 0.5f);
-        const float mean = s * unit / std::max(n, 1.0f);
+        const float mean = full ? s * full_scale : s * unit / std::max(n, 1.0f);
         row[c] = w * mean + (1.0f - w) * z;
+    }
+}
+
+template <bool full_windows>
+void blend_row(float* row, const std::int32_t* sum, const std::int32_t* count, const std::uint8_t* keep, int cols,
+               int side) {
+    int first = 0;
+#ifdef GRASPFIND_AVX2
+    if (avx2_enabled()) {
+        first = kernels::blend_row_avx2(row, sum, full_windows ? nullptr : count, keep, cols, side,
+                                        static_cast<float>(kWindowSumUnitM));
+    }
+#endif
+    constexpr int kDefaultSide = 2 * kSmoothingRadiusPx + 1;
+    if (side == kDefaultSide) {
+        blend_row<full_windows, kDefaultSide>(row, sum, count, keep, first, cols, side);
+    } else {
+        blend_row<full_windows, 0>(row, sum, count, keep, first, cols, side);
+    }
+}
+
+// The window's column sums moved down a row: the row entering added and the one leaving taken,
+// in one pass and without a multiply (SSE2 has no 32-bit one: a sign times the row was a fifth
+// of the smoothing).
+void move_column_sums(std::int32_t* __restrict sum, std::int32_t* __restrict count,
+                      const std::int32_t* __restrict entering, const std::int32_t* __restrict leaving, int cols) {
+    int c = 0;
+#ifdef GRASPFIND_AVX2
+    if (avx2_enabled()) c = kernels::move_column_sums_avx2(sum, count, entering, leaving, cols);
+#endif
+    for (; c < cols; ++c) {
+        sum[c] += entering[c] - leaving[c];
+        count[c] += static_cast<std::int32_t>(entering[c] > 0) - static_cast<std::int32_t>(leaving[c] > 0);
     }
 }
 
@@ -357,8 +403,6 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     const std::size_t padded = static_cast<std::size_t>(cols + 2 * radius);
     scratch.column_sum.assign(padded, 0);
     scratch.column_count.assign(padded, 0);
-    scratch.prefix_sum.resize(padded + 1);
-    scratch.prefix_count.resize(padded + 1);
     std::int32_t* __restrict column_sum = scratch.column_sum.data() + radius;
     std::int32_t* __restrict column_count = scratch.column_count.data() + radius;
     const auto row_of = [&](int r) { return units_of(std::clamp(r, 0, rows - 1)); };
@@ -372,15 +416,7 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     for (int r = 0; r < rows; ++r) {
         if (r > 0) {
             if (r + radius < rows) convert(r + radius);
-            // The row entering and the one leaving in one pass, without a multiply (SSE2 has no
-            // 32-bit one: a sign times the row was a fifth of the smoothing).
-            const std::int32_t* __restrict entering = row_of(r + radius);
-            const std::int32_t* __restrict leaving = row_of(r - radius - 1);
-            for (int c = 0; c < cols; ++c) {
-                column_sum[c] += entering[c] - leaving[c];
-                column_count[c] +=
-                    static_cast<std::int32_t>(entering[c] > 0) - static_cast<std::int32_t>(leaving[c] > 0);
-            }
+            move_column_sums(column_sum, column_count, row_of(r + radius), row_of(r - radius - 1), cols);
         }
         for (int k = 1; k <= radius; ++k) {
             column_sum[-k] = column_sum[0];
@@ -391,25 +427,12 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
         // In place: the sums read `units`, never the smoothed rows.
         float* row = depth.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
         const std::uint8_t* keep = scratch.near_edge.ptr<std::uint8_t>(r);
-        std::uint32_t s = 0, n = 0;
-        if (hole_rows(r - radius, r + radius) == 0) {  // every window full: the count is side^2
-            for (std::size_t c = 0; c < padded; ++c) {
-                scratch.prefix_sum[c] = s;
-                s += static_cast<std::uint32_t>(scratch.column_sum[c]);
-            }
-            scratch.prefix_sum[padded] = s;
-            blend_row<true>(row, scratch.prefix_sum.data(), nullptr, keep, cols, side);
-            continue;
+        const bool full_windows = hole_rows(r - radius, r + radius) == 0;  // every count is side^2
+        if (full_windows) {
+            blend_row<true>(row, scratch.column_sum.data(), nullptr, keep, cols, side);
+        } else {
+            blend_row<false>(row, scratch.column_sum.data(), scratch.column_count.data(), keep, cols, side);
         }
-        for (std::size_t c = 0; c < padded; ++c) {
-            scratch.prefix_sum[c] = s;
-            scratch.prefix_count[c] = n;
-            s += static_cast<std::uint32_t>(scratch.column_sum[c]);
-            n += static_cast<std::uint32_t>(scratch.column_count[c]);
-        }
-        scratch.prefix_sum[padded] = s;
-        scratch.prefix_count[padded] = n;
-        blend_row<false>(row, scratch.prefix_sum.data(), scratch.prefix_count.data(), keep, cols, side);
     }
 }
 

@@ -1,4 +1,5 @@
 // The AVX2 kernels against their scalar paths: the same bits, stage by stage and end to end.
+#include "graspfind/conditioning.hpp"
 #include "graspfind/gradient.hpp"
 #include "graspfind/pipeline.hpp"
 #include "graspfind/score.hpp"
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <random>
 #include <string>
 
 using namespace graspfind;
@@ -65,6 +67,42 @@ TEST(Simd, ScalarPathsGiveTheSameGradientAndEdges) {
     });
     EXPECT_FALSE(edges.empty());
     EXPECT_EQ(edges, scalar_edges);
+}
+
+TEST(Simd, ScalarPathsGiveTheSameSmoothing) {
+    if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
+    // Noisy readings with holes: rows with none (every window full), with a few (windows full
+    // and counted in one block of eight), and a hole in every other pixel; widths that leave the
+    // kernel a tail, and the default radius beside two others.
+    std::mt19937 rng(17);
+    std::normal_distribution<float> noise(0.0f, 0.002f);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    for (const int cols : {64, 203}) {
+        for (const int radius : {kSmoothingRadiusPx, 1, 5}) {
+            const int rows = 90;
+            std::vector<float> depth(static_cast<std::size_t>(rows * cols));
+            for (int r = 0; r < rows; ++r) {
+                const float holes = r < 30 ? 0.0f : r < 60 ? 0.03f : 0.5f;
+                for (int c = 0; c < cols; ++c) {
+                    depth[static_cast<std::size_t>(r * cols + c)] =
+                        uniform(rng) < holes ? 0.0f : 0.6f + 1e-4f * static_cast<float>(c) + noise(rng);
+                }
+            }
+            std::vector<int> edges;
+            for (int i = 0; i < rows * cols; i += 97) edges.push_back(i);
+            SmoothingScratch scratch;
+            std::vector<float> fast = depth;
+            smooth_away_from_edges(fast, rows, cols, edges, radius, scratch);
+            const std::vector<float> slow = scalar([&] {
+                std::vector<float> z = depth;
+                smooth_away_from_edges(z, rows, cols, edges, radius, scratch);
+                return z;
+            });
+            EXPECT_NE(fast, depth) << cols << " cols, radius " << radius;
+            EXPECT_EQ(std::memcmp(fast.data(), slow.data(), fast.size() * sizeof(float)), 0)
+                << cols << " cols, radius " << radius;
+        }
+    }
 }
 
 TEST(Simd, ScalarPathsGiveTheSameGraspsWithAndWithoutCameraOrColour) {

@@ -1,0 +1,19 @@
+// The smoothing's AVX2 kernel (kernels/smoothing_avx2.cpp, compiled with -mavx2): eight columns
+// at a time, the bits of conditioning.cpp's scalar loops. Call only where avx2_enabled(). Each
+// does the row's leading columns in whole eights and returns how many; the scalar loop does the
+// rest.
+#pragma once
+
+#include <cstdint>
+
+namespace graspfind::kernels {
+
+//! The window's column sums and counts moved down a row: the row entering added, the one leaving taken.
+int move_column_sums_avx2(std::int32_t* sum, std::int32_t* count, const std::int32_t* entering,
+                          const std::int32_t* leaving, int cols);
+
+//! blend_row: `sum` and `count` the padded column sums (count null where every window is full).
+int blend_row_avx2(float* row, const std::int32_t* sum, const std::int32_t* count, const std::uint8_t* keep, int cols,
+                   int side, float unit);
+
+}  // namespace graspfind::kernels
