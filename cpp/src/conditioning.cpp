@@ -110,18 +110,24 @@ NoiseEstimate estimate_noise(const DepthView& depth) {
 
 namespace {
 
-// fill_holes' planes, rows x cols in C order: the copy, and for each pixel 0 where it has a reading,
-// else the length of the shortest bounded run of holes through it so far (INT_MAX: none yet).
-// The run plane is written only in the rows with a hole: the passes after the copy read only
-// those (a sensor's frame has holes on a few percent of its pixels, mostly beside its edges, and
-// often in a fifth of its rows).
+// fill_holes' planes, rows x cols in C order: the copy; a byte a pixel, 0 where it has a reading,
+// kOpen where it is a hole no run has filled yet, kFilled where one has; and at each filled hole
+// the length of the shortest bounded run of holes through it so far (read only there). The byte
+// plane is written only in the rows with a hole: the passes after the copy read only those (a
+// sensor's frame has holes on a few percent of its pixels, mostly beside its edges, often in a
+// fifth of its rows, and in all of them where a stereo camera's band at one side has none). A
+// byte, not the length's int, where the passes look for holes: a fourth of the memory they read
+// (a D435's band of 35 columns put a hole in every row, and the int plane's writes and reads
+// were three quarters of the filling).
 struct HolePlanes {
     std::vector<float>& out;
     std::vector<int>& run;
+    std::vector<std::uint8_t>& hole;
     int rows, cols;
     std::vector<unsigned char> row_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(rows), 0);
     std::vector<unsigned char> column_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(cols), 0);
     int filled = 0;  // the holes filled
+    static constexpr std::uint8_t kOpen = 1, kFilled = 2;
 
     std::size_t index(int r, int c) const {
         return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
@@ -132,8 +138,9 @@ struct HolePlanes {
         const float far = std::max(before, after);
         for (int j = 0; j < length; ++j) {
             const std::size_t at = first + static_cast<std::size_t>(j) * step;
-            if (length < run[at]) {
-                filled += run[at] == INT_MAX ? 1 : 0;  // its first fill
+            if (hole[at] == kOpen || length < run[at]) {
+                filled += hole[at] == kOpen ? 1 : 0;  // its first fill
+                hole[at] = kFilled;
                 run[at] = length;
                 out[at] = far;
             }
@@ -171,35 +178,39 @@ int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
         p.row_has_hole[static_cast<std::size_t>(r)] = 1;
         holes += row_holes;
         // A hole's copy is 0 and a reading's never is (has_reading: above 0).
-        int* n = p.run.data() + p.index(r, 0);
+        std::uint8_t* h = p.hole.data() + p.index(r, 0);
         unsigned char* column_has_hole = p.column_has_hole.data();
         for (int c = 0; c < p.cols; ++c) {
-            const int hole = o[c] > 0.0f ? 0 : 1;
-            n[c] = hole ? INT_MAX : 0;
-            column_has_hole[c] |= static_cast<unsigned char>(hole);
+            const auto open = static_cast<std::uint8_t>(o[c] > 0.0f ? 0 : HolePlanes::kOpen);
+            h[c] = open;
+            column_has_hole[c] |= open;
         }
     }
     return holes;
 }
 
+// Whether the 8 bytes from h are all 0 (readings): one load.
+bool eight_readings(const std::uint8_t* h) {
+    std::uint64_t word;
+    std::memcpy(&word, h, sizeof word);
+    return word == 0;
+}
+
 void fill_row_runs(HolePlanes& p) {
     for (int r = 0; r < p.rows; ++r) {
         if (!p.row_has_hole[static_cast<std::size_t>(r)]) continue;
-        const int* run = p.run.data() + p.index(r, 0);
+        const std::uint8_t* h = p.hole.data() + p.index(r, 0);
         for (int c = 0; c < p.cols;) {
-            // Readings are skipped 8 at a time, an OR of 8 that the compiler vectorises: most of a
-            // row is readings, and a branch a pixel was most of a noisy frame's filling.
-            while (c + 8 <= p.cols && (run[c] | run[c + 1] | run[c + 2] | run[c + 3] | run[c + 4] | run[c + 5] |
-                                       run[c + 6] | run[c + 7]) == 0) {
-                c += 8;
-            }
+            // Readings are skipped 8 at a time: most of a row is readings, and a branch a pixel
+            // was most of a noisy frame's filling.
+            while (c + 8 <= p.cols && eight_readings(h + c)) c += 8;
             if (c == p.cols) break;  // the skip reached the row's end
-            if (run[c] == 0) {
+            if (h[c] == 0) {
                 ++c;
                 continue;
             }
             const int start = c;
-            while (c < p.cols && p.run[p.index(r, c)] != 0) ++c;
+            while (c < p.cols && h[c] != 0) ++c;
             if (start > 0 && c < p.cols) {  // a run that reaches the border has no far side known
                 p.fill_run(p.index(r, start), 1, c - start, p.out[p.index(r, start - 1)], p.out[p.index(r, c)]);
             }
@@ -237,7 +248,7 @@ void fill_column_runs(HolePlanes& p) {
     for (int r = 0; r < p.rows; ++r) {
         const bool has_hole = p.row_has_hole[static_cast<std::size_t>(r)] != 0;
         if (!has_hole && settled) continue;
-        const int* run = p.run.data() + p.index(r, 0);
+        const std::uint8_t* h = p.hole.data() + p.index(r, 0);
         for (const int c0 : chunks) {
             const int width = std::min(kChunk, p.cols - c0);
             if (!has_hole) {
@@ -251,10 +262,10 @@ void fill_column_runs(HolePlanes& p) {
                 const int* s = start.data() + c0;
                 int changes = 0;
                 for (int j = 0; j < kChunk; ++j)
-                    changes |= static_cast<int>(run[c0 + j] == 0) ^ static_cast<int>(s[j] == -1);
+                    changes |= static_cast<int>(h[c0 + j] == 0) ^ static_cast<int>(s[j] == -1);
                 if (!changes) continue;
             }
-            for (int c = c0; c < c0 + width; ++c) step(r, c, run[c] != 0);
+            for (int c = c0; c < c0 + width; ++c) step(r, c, h[c] != 0);
         }
         settled = !has_hole;
     }
@@ -262,10 +273,11 @@ void fill_column_runs(HolePlanes& p) {
 
 }  // namespace
 
-FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run) {
-    HolePlanes planes{out, run, depth.rows, depth.cols};
+FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, HoleScratch& scratch) {
+    HolePlanes planes{out, scratch.run, scratch.hole, depth.rows, depth.cols};
     out.resize(planes.index(depth.rows, 0));
-    run.resize(planes.index(depth.rows, 0));
+    scratch.run.resize(planes.index(depth.rows, 0));
+    scratch.hole.resize(planes.index(depth.rows, 0));
     const int holes = copy_marking_holes(depth, planes);
     if (holes == 0) return {};
     fill_row_runs(planes);

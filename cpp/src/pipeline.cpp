@@ -137,7 +137,7 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
         frame.valid_pixels = pixels;
         return frame;
     }
-    const FilledHoles holes = fill_holes(depth, workspace.conditioned, workspace.hole_runs);
+    const FilledHoles holes = fill_holes(depth, workspace.conditioned, workspace.holes);
     frame.valid_pixels = pixels - holes.holes;
     frame.filled_pixels = holes.filled;
     const DepthView conditioned = view_of(workspace.conditioned, depth.rows, depth.cols);

@@ -61,8 +61,8 @@ TEST(FillHoles, AShadowBesideAStepTakesTheFarSidesDepthSoTheNearFaceEndsInAStep)
         for (int u = 101; u < 105; ++u) s.at(u, v) = std::numeric_limits<float>::quiet_NaN();
     }
     std::vector<float> out;
-    std::vector<int> run;
-    const FilledHoles holes = fill_holes(s.depth_view(), out, run);
+    HoleScratch scratch;
+    const FilledHoles holes = fill_holes(s.depth_view(), out, scratch);
     EXPECT_EQ(holes.holes, 4 * s.rows);
     EXPECT_EQ(holes.filled, 4 * s.rows);
     const auto at = [&](int u, int v) { return out[static_cast<std::size_t>(v * s.cols + u)]; };
@@ -78,8 +78,8 @@ TEST(FillHoles, TakesTheShorterRunAndLeavesHolesThatReachTheBorder) {
     at(6, 5) = 1.2f;                                     // farther on the right of another
     for (int u = 0; u < 12; ++u) at(u, 9) = kNoReading;  // the last row: every run reaches the border
     std::vector<float> out;
-    std::vector<int> run;
-    const FilledHoles holes = fill_holes(view_of(d, 10, 12), out, run);
+    HoleScratch scratch;
+    const FilledHoles holes = fill_holes(view_of(d, 10, 12), out, scratch);
     EXPECT_EQ(holes.holes, 6 + 12);  // the strip and the last row
     EXPECT_EQ(holes.filled, 6);
     const auto filled = [&](int u, int v) { return out[static_cast<std::size_t>(v * 12 + u)]; };
@@ -92,8 +92,8 @@ TEST(FillHoles, TakesTheShorterRunAndLeavesHolesThatReachTheBorder) {
 TEST(FillHoles, AFrameWithoutHolesIsCopiedExactly) {
     const Scene s = one_box();
     std::vector<float> out;
-    std::vector<int> run;
-    const FilledHoles holes = fill_holes(s.depth_view(), out, run);
+    HoleScratch scratch;
+    const FilledHoles holes = fill_holes(s.depth_view(), out, scratch);
     EXPECT_EQ(holes.holes, 0);
     EXPECT_EQ(holes.filled, 0);
     EXPECT_EQ(out, s.depth);

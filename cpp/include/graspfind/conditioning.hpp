@@ -49,13 +49,17 @@ struct NoiseEstimate {
 NoiseEstimate estimate_noise(const DepthView& depth);
 
 // A copy of `depth` as float32 metres (no reading: 0) with its interior holes filled as above,
-// into `out` (rows * cols, C order). `run` is scratch. Returns the pixels without a reading and
-// how many of them were filled.
+// into `out` (rows * cols, C order). `scratch` keeps its planes across frames. Returns the pixels
+// without a reading and how many of them were filled.
 struct FilledHoles {
     int holes = 0;
     int filled = 0;
 };
-FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, std::vector<int>& run);
+struct HoleScratch {
+    std::vector<int> run;            // each filled hole's shortest run so far
+    std::vector<std::uint8_t> hole;  // each pixel's mark: a reading, a hole, a filled hole
+};
+FilledHoles fill_holes(const DepthView& depth, std::vector<float>& out, HoleScratch& scratch);
 
 // Averages each valid pixel of `depth` (float32, C order, rows x cols, no reading: 0) over the
 // valid pixels of its (2 radius + 1)^2 window (the border replicated), except within `radius` of an edge pixel

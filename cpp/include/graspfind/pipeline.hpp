@@ -34,7 +34,7 @@ struct Workspace {
     GradientTiles gradient;
     ObjectRegions objects;
     std::vector<float> conditioned;  // the conditioned depth, where the frame needed conditioning
-    std::vector<int> hole_runs;      // fill_holes' scratch
+    HoleScratch holes;               // fill_holes' scratch
     SmoothingScratch smoothing;
 };
 
