@@ -72,7 +72,7 @@ struct SmoothingScratch {
     cv::Mat1b near_edge;
     std::vector<std::int32_t> units;                     // the window's rows of readings, in kWindowSumUnitM
     std::vector<std::int32_t> column_sum, column_count;  // one row's window columns, padded
-    std::vector<int> hole_rows_before;  // how many of the rows before r have a hole
+    std::vector<int> hole_rows_before;                   // how many of the rows before r have a hole
 };
 void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const std::vector<int>& edges, int radius,
                             SmoothingScratch& scratch);
