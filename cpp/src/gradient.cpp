@@ -325,6 +325,41 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                 edges.end());
 }
 
+void keep_ridges(const DepthView& depth, std::vector<int>& edges) {
+    // The central differences at (r, c), NaN where they cannot be read.
+    struct Differences {
+        double x, y;
+        bool unreadable() const { return std::isnan(x) || std::isnan(y); }
+        double squared() const { return x * x + y * y; }
+    };
+    const auto gradient_at = [&](int r, int c) {
+        return Differences{central_difference(depth, r, c, 0, 1), central_difference(depth, r, c, 1, 0)};
+    };
+    // The neighbour across the edge: the gradient's direction rounded to the nearest of the
+    // eight (tan 22.5 degrees splits them).
+    constexpr double kTan22_5 = 0.41421356237309503;
+    std::vector<int> kept;
+    kept.reserve(edges.size());
+    for (const int e : edges) {
+        const int r = e / depth.cols, c = e % depth.cols;
+        const Differences g = gradient_at(r, c);
+        if (g.unreadable()) {
+            kept.push_back(e);  // not find_edges': left as it is
+            continue;
+        }
+        const int su = std::abs(g.x) > kTan22_5 * std::abs(g.y) ? (g.x > 0.0 ? 1 : -1) : 0;
+        const int sv = std::abs(g.y) > kTan22_5 * std::abs(g.x) ? (g.y > 0.0 ? 1 : -1) : 0;
+        const auto at_most_here = [&](int k) {  // a neighbour off the image or unreadable counts 0
+            const int y = r + k * sv, x = c + k * su;
+            if (y < 0 || x < 0 || y >= depth.rows || x >= depth.cols) return true;
+            const Differences there = gradient_at(y, x);
+            return there.unreadable() || there.squared() <= g.squared();
+        };
+        if (at_most_here(-1) && at_most_here(1)) kept.push_back(e);
+    }
+    edges.swap(kept);
+}
+
 void find_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& out) {
     find_edges(depth, threshold, out);
     keep_steps(depth, threshold, out, noise_sigma_1m);

@@ -168,6 +168,11 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
     find_steps(frame.depth, static_cast<float>(used.edge_threshold), frame.noise.sigma_1m, workspace.edges);
+    // A sensor's blended step is an edge band two to four pixels wide, whose every pixel started
+    // the same pair again (an active-stereo frame: 1,266 edge pixels and 677 candidates on three
+    // boxes, against 954 and 269 clean). A rendered step is one or two pixels wide: clean frames
+    // keep their edges.
+    if (frame.smoothed) keep_ridges(frame.depth, workspace.edges);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support, camera);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).

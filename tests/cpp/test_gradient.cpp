@@ -420,6 +420,45 @@ TEST(KeepSteps, KeepsAnEdgeWhoseSurroundingsCannotBeRead) {
     for (const int u : {79, 80}) EXPECT_NE(std::find(steps.begin(), steps.end(), 60 * s.cols + u), steps.end());
 }
 
+TEST(KeepRidges, ABlendedStepKeepsTheMiddleOfItsBandAndASharpOneBothSides) {
+    // The box's right side blended over three pixels, as a stereo camera's window and its edge
+    // filter blend it: 0.5 m on the box, 0.53125, 0.5625 and 0.59375 (dyadic, so the two middle
+    // gradients tie exactly), the table at 0.6. Four pixels pass the threshold (gradients 16, 31,
+    // 31 and 19 mm); the middle two stay. Its left side, a sharp step, keeps both of its pixels.
+    test::Scene s;
+    s.boxes.push_back({80.0, 60.0, 40.0, 40.0, 0.0, 0.1});
+    s.render();
+    for (int v = 0; v < s.rows; ++v) {
+        if (!(s.at(99, v) < 0.55f)) continue;  // the box's rows only
+        s.at(100, v) = 0.53125f;
+        s.at(101, v) = 0.5625f;
+        s.at(102, v) = 0.59375f;
+    }
+    std::vector<int> edges;
+    find_steps(s.depth_view(), 0.0075f, 0.0, edges);
+    const auto at_row_60 = [&](const std::vector<int>& list) {
+        std::vector<int> u;
+        for (const int e : list) {
+            if (e / s.cols == 60) u.push_back(e % s.cols);
+        }
+        return u;
+    };
+    EXPECT_EQ(at_row_60(edges), (std::vector<int>{59, 60, 99, 100, 101, 102}));
+    keep_ridges(s.depth_view(), edges);
+    EXPECT_EQ(at_row_60(edges), (std::vector<int>{59, 60, 100, 101}));
+    // In order, and only what was there.
+    EXPECT_TRUE(std::is_sorted(edges.begin(), edges.end()));
+}
+
+TEST(KeepRidges, KeepsAnEdgePixelWhoseGradientCannotBeRead) {
+    test::Scene s;
+    s.render();
+    std::vector<int> edges{0, 5 * s.cols + 7};  // the corner pixel: no central difference
+    s.at(8, 5) = 0.0f;                          // beside the second: none there either
+    keep_ridges(s.depth_view(), edges);
+    EXPECT_EQ(edges, (std::vector<int>{0, 5 * s.cols + 7}));
+}
+
 TEST(GradientTiles, AResetForgetsTheLastFramesTiles) {
     const auto a = ramp(20, 40, 0.01, 0.0, 1.0), b = ramp(20, 40, 0.0, 0.02, 1.0);
     GradientTiles tiles;

@@ -59,6 +59,13 @@ constexpr int kSlopeOffsetPx = 5;
 constexpr double kEdgeNoiseSigmas = 3.0;
 void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges, double noise_sigma_1m = 0.0);
 
+// Keeps the edge pixels (in place, order kept) whose gradient is no smaller than their two
+// neighbours' across the edge (along the gradient, to the nearest of eight directions): one pixel
+// a step, or two where they tie. A sensor that blends a step over two or three pixels (a stereo
+// camera's window, its edge filter) gives an edge band that wide, each of whose pixels started a
+// pair of its own, the same pair a pixel apart.
+void keep_ridges(const DepthView& depth, std::vector<int>& edges);
+
 // find_edges, then keep_steps on its list: the edge pixels that are steps, into `out`.
 void find_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& out);
 
