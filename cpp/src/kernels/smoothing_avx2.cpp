@@ -27,10 +27,26 @@ int move_column_sums_avx2(std::int32_t* sum, std::int32_t* count, const std::int
 
 namespace {
 
+// Whether the column counts of eight windows `width` wide from `count` (width + 7 of them) are all
+// `width`: every window full, so that none needs its count summed (a row with a hole has few
+// columns beside it; a D435's band puts one in every row).
+inline bool columns_full(const std::int32_t* count, int width) {
+    const __m256i side = _mm256_set1_epi32(width);
+    __m256i all = _mm256_set1_epi32(-1);
+    for (int k = 0;; k += 8) {
+        const int at = k < width - 1 ? k : width - 1;  // the last eight end at width + 6
+        const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(count + at));
+        all = _mm256_and_si256(all, _mm256_cmpeq_epi32(c, side));
+        if (at == width - 1) break;
+    }
+    return _mm256_movemask_ps(_mm256_castsi256_ps(all)) == 0xFF;
+}
+
 // Each lane does blend_row's arithmetic in its order: the window's int32 sums (exact), the mean
 // by the full window's multiply or the counted division, then w * mean + (1 - w) * z with w = 1
 // or 0 (the product of three 0/1 factors is their AND); _mm256_max_ps(n, 1) is std::max(n, 1.0f)
-// (n is never NaN). The division only where a lane's window is not full. kSide as blend_row's.
+// (n is never NaN). A block whose windows are all full (columns_full) takes the multiply without
+// its counts summed; the division only where a lane's window is not full. kSide as blend_row's.
 template <int kSide>
 int blend_row_sides(float* row, const std::int32_t* sum, const std::int32_t* count, const std::uint8_t* keep, int cols,
                     int side, float unit) {
@@ -47,8 +63,8 @@ int blend_row_sides(float* row, const std::int32_t* sum, const std::int32_t* cou
                 _mm256_add_epi32(window_sum, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sum + c + k)));
         }
         const __m256 s = _mm256_cvtepi32_ps(window_sum);
-        __m256 n = full, mean;
-        if (count) {
+        __m256 n = full, mean = _mm256_mul_ps(s, full_scale);
+        if (count && !columns_full(count + c, width)) {
             __m256i window_count = _mm256_setzero_si256();
             for (int k = 0; k < width; ++k) {
                 window_count =
@@ -56,13 +72,10 @@ int blend_row_sides(float* row, const std::int32_t* sum, const std::int32_t* cou
             }
             n = _mm256_cvtepi32_ps(window_count);
             const __m256i full_lanes = _mm256_cmpeq_epi32(window_count, side_squared);
-            mean = _mm256_mul_ps(s, full_scale);
             if (_mm256_movemask_ps(_mm256_castsi256_ps(full_lanes)) != 0xFF) {  // a lane beside a hole
                 const __m256 counted = _mm256_div_ps(_mm256_mul_ps(s, unit8), _mm256_max_ps(n, one));
                 mean = _mm256_blendv_ps(counted, mean, _mm256_castsi256_ps(full_lanes));
             }
-        } else {
-            mean = _mm256_mul_ps(s, full_scale);
         }
         const __m256 z = _mm256_loadu_ps(row + c);
         const __m128i keep8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(keep + c));
