@@ -14,7 +14,9 @@ from graspfind.sim.sensors import (
     incidence_angle,
     inpaint_depth,
     occluded_from_second_view,
+    render_depth_from,
 )
+from graspfind.trials import EVERYDAY_KINDS, SceneTrials, scene_specs
 
 BLACK = ("black", (0.03, 0.03, 0.03))
 
@@ -187,6 +189,20 @@ def test_shadows_fall_on_the_side_of_each_object_away_from_the_projector(frame, 
         for du in range(1, reach + 1):
             to_its_left[:, :-du] |= frame.segmentation[:, du:] == obj.body_id
         assert (shadow & to_its_left).sum() > 10
+
+
+@pytest.mark.parametrize("kind", EVERYDAY_KINDS)
+def test_the_second_view_rebuilds_the_scene_the_camera_sees(kind):
+    # From the camera's own pose the rebuilt world must give the camera's own depth: each object
+    # with its parts and its whole pose, and the bin. Rebuilt as blocks at their yaw, lying bodies
+    # stood upright and meshes were their bounding boxes (1-19% of these frames off by over 1 mm),
+    # and from the second view they hid what the camera saw of them.
+    spec = scene_specs(1, 0, kinds=[kind])[0]
+    with SceneTrials(spec, "qhigh") as trials:
+        f = trials.frame
+    rebuilt = render_depth_from(f, f.intrinsics, f.camera_pose_world)
+    off = np.abs(rebuilt.astype(np.float64) - f.depth) > 1e-3
+    assert off.sum() <= 10, f"{kind}: {off.sum()} pixels differ by more than 1 mm"
 
 
 def test_wider_baseline_casts_wider_shadows(frame):

@@ -30,11 +30,13 @@ import pybullet as p
 from .camera import Intrinsics, backproject
 from .client import DirectClient
 from .frame import Frame
+from .objects import build_body
 from .render import render_pinhole
 from .scene import TABLE_SIZE_M, block_shapes
 
 SECOND_VIEW_NEAR_M = 0.05  # the second viewpoint's near plane; nothing of the scene is closer
 SECOND_VIEW_FAR_M = 5.0
+SECOND_VIEW_RGBA = (0.5, 0.5, 0.5, 1.0)  # only its depth is read
 DEPTH_STEP_M = 0.01  # neighbours this far apart in depth sit on two sides of a depth edge
 
 
@@ -46,26 +48,21 @@ def _valid(depth):
 
 
 def render_depth_from(frame, intrinsics, T_world_view, near_m=SECOND_VIEW_NEAR_M, far_m=SECOND_VIEW_FAR_M):
-    """z-depth (float32, metres) of the frame's table and objects seen by a pinhole at T_world_view.
+    """z-depth (float32, metres) of the frame's table, objects and fixtures seen by a pinhole at T_world_view.
 
-    The world is rebuilt from the Frame alone (table, and each object's shape, size and pose) on a
-    pybullet client of its own, so a frame can be degraded after its Scene has closed.
+    The world is rebuilt from the Frame alone (the table, and each object and fixture as
+    build_body rebuilds it: its parts and its whole pose) on a pybullet client of its own, so a
+    frame can be degraded after its Scene has closed. (Rebuilt as a block of its size at its yaw,
+    a lying body stood upright and a mesh was its bounding box: from the second view they hid
+    most of what the camera saw of them, 97% of a small mesh's pixels.)
     """
     with DirectClient() as world:
         c = world.client
         table_z = frame.table_top_z_m - TABLE_SIZE_M[2] / 2
-        bodies = [("box", TABLE_SIZE_M, (0.0, 0.0, table_z), 0.0)]
-        bodies += [(o.shape, o.size_m, tuple(o.pose_world[:3, 3]), o.yaw_rad) for o in frame.objects]
-        for shape, size_m, position, yaw in bodies:
-            collision, visual = block_shapes(c, shape, size_m, [0.5, 0.5, 0.5, 1.0])
-            p.createMultiBody(
-                baseMass=0,
-                baseCollisionShapeIndex=collision,
-                baseVisualShapeIndex=visual,
-                basePosition=list(position),
-                baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]),
-                physicsClientId=c,
-            )
+        collision, visual = block_shapes(c, "box", TABLE_SIZE_M, SECOND_VIEW_RGBA)
+        p.createMultiBody(0, collision, visual, basePosition=[0.0, 0.0, table_z], physicsClientId=c)
+        for obj in (*frame.objects, *frame.fixtures):
+            build_body(c, obj, SECOND_VIEW_RGBA)
         _, depth, _ = render_pinhole(c, intrinsics, T_world_view, near_m, far_m)
     return depth
 
