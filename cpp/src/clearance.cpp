@@ -152,13 +152,15 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
     // a pixel's pitch alone (0.7 mm) let a pad beside a mug's handle graze its body.
     const double half_width = w / 2.0 + std::max(pitch, config.lateral_margin_m);
 
-    // Calls visit(q) for each reading q (in the grasp frame) on a pixel onto which the box
-    // [x0, x1] x [-half_y, half_y] x [z0, z1] of the grasp frame projects and that may lie in the
-    // box's footprint above its deepest face (q.z < z1): with the approach away from the camera,
-    // such a reading is nearer the camera than the footprint's deepest corner, so a farther one
-    // (the table, the grasped object's top: most of a palm's 3,000-10,000 pixels) is skipped on
-    // its depth alone. False when the box reaches behind the camera or out of all reach; stops
-    // early when visit returns false.
+    // Calls visit(q) for each reading q (in the grasp frame) in the footprint of the box
+    // [x0, x1] x [-half_y, half_y] x [z0, z1] of the grasp frame (its extent across the approach)
+    // above its deepest face (q.z < z1): what the box strikes coming down to there. A reading
+    // beside the footprint that only hides part of the path from the camera (the grasped body
+    // seen along a ray tilted from the approach, mostly) is not. The box's projection bounds the
+    // pixels read; with the approach away from the camera a reading in the footprint is nearer
+    // the camera than its deepest corner, so a farther one (the table, the grasped object's top:
+    // most of a palm's 3,000-10,000 pixels) is skipped on its depth alone. False when the box
+    // reaches behind the camera or out of all reach; stops early when visit returns false.
     const auto for_each_reading = [&](double x0, double x1, double half_y, double z0, double z1, const auto& visit) {
         Polygon corners;
         double nearer_than = approach.z() > 0.0 ? -HUGE_VAL : HUGE_VAL;
@@ -175,11 +177,14 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
                 }
             }
         }
+        const double x_lo = std::min(x0, x1), x_hi = std::max(x0, x1);
         for_each_pixel_in(convex_hull(corners), depth.rows, depth.cols, [&](int u, int v) {
             const double z = depth.at(v, u);
             if (!(z < nearer_than) || !valid_depth(z)) return true;
             const Eigen::Vector3d ray = at_0 + u * per_u + v * per_v;  // the grasp frame's step per metre of z
-            return visit(Eigen::Vector3d(z * ray - shift));            // the reading in the grasp frame
+            const Eigen::Vector3d q = z * ray - shift;                 // the reading in the grasp frame
+            if (q.x() < x_lo || q.x() > x_hi || std::abs(q.y()) > half_y || q.z() >= z1) return true;
+            return visit(q);
         });
         return true;
     };
@@ -191,16 +196,11 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
         const Sweep swept = sweep(inner, outer);
         for (const double side : {-1.0, 1.0}) {
             bool more = true;
+            // The box runs from `from` out, so a reading in the closing stroke between the pad and
+            // the contact, which the pad meets as it closes, is not struck.
             const bool seen =
                 for_each_reading(side * swept.from, side * swept.to, half_width, top, d, [&](const Eigen::Vector3d& q) {
-                    // What a finger would strike on its way down: a reading in its footprint (the box's
-                    // extent across the approach) above its tip's deepest point. A reading beside the
-                    // footprint that only hides part of the path from the camera (the grasped body seen
-                    // along a ray tilted from the approach, mostly) is not, nor is one in the closing
-                    // stroke between the pad and the contact, which the pad meets as it closes.
-                    const double out = side * q.x();
-                    if (out < swept.from || out > swept.to || std::abs(q.y()) > half_width || q.z() >= d) return true;
-                    more = strike(Obstacle{out, q.z()});
+                    more = strike(Obstacle{side * q.x(), q.z()});
                     return more;
                 });
             if (!seen) return false;
@@ -232,7 +232,6 @@ FingerFit fingers_fit(const Grasp& frame, const DepthView& depth, const Camera& 
         }
         if (!(from < underside)) return limit;
         for_each_reading(-half_x, half_x, half_width, from, underside, [&](const Eigen::Vector3d& q) {
-            if (std::abs(q.x()) > half_x || std::abs(q.y()) > half_width || q.z() >= underside) return true;
             limit = std::min(limit, q.z() + config.finger_length_m);
             return limit > 0.0;
         });
