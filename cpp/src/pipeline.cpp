@@ -153,6 +153,16 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
     return frame;
 }
 
+void find_frame_edges(const ConditionedFrame& frame, std::vector<int>& edges) {
+    find_steps(frame.depth, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, edges);
+    // A sensor's blended step is an edge band two to four pixels wide, whose every pixel started
+    // the same pair again (an active-stereo frame: 1,266 edge pixels and 677 candidates on three
+    // boxes, against 954 and 269 clean). It blends them at any noise, smoothed or not (active
+    // stereo from a low camera, 0.47 mm: 2,236 edge pixels and 1,179 candidates, against 1,657 and
+    // 467 clean). A rendered step is one or two pixels wide: clean frames keep their edges.
+    if (from_a_sensor(frame.noise)) keep_ridges(frame.depth, edges);
+}
+
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,
                                        const Config& config) {
     return find_candidates(depth, rgb, camera, config, thread_workspace());
@@ -167,12 +177,7 @@ std::vector<Candidate> candidates_of(const DepthView& depth, const RgbView& rgb,
                                      ConditionedFrame& frame) {
     frame = condition_frame(depth, config, workspace);
     const Config& used = frame.config;
-    find_steps(frame.depth, static_cast<float>(used.edge_threshold), frame.noise.sigma_1m, workspace.edges);
-    // A sensor's blended step is an edge band two to four pixels wide, whose every pixel started
-    // the same pair again (an active-stereo frame: 1,266 edge pixels and 677 candidates on three
-    // boxes, against 954 and 269 clean). A rendered step is one or two pixels wide: clean frames
-    // keep their edges.
-    if (frame.smoothed) keep_ridges(frame.depth, workspace.edges);
+    find_frame_edges(frame, workspace.edges);
     workspace.gradient.reset(frame.depth);
     workspace.objects.reset(frame.depth, rgb, used, frame.support, camera);
     // The search reads the plane only with a camera: that rule is its own (search_pairs).

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -256,6 +257,45 @@ TEST(ConditionFrame, ReadsACleanFrameAsItIsWithoutACopy) {
     EXPECT_EQ(frame.filled_pixels, 0);
     EXPECT_FALSE(frame.smoothed);
     EXPECT_TRUE(frame.support.found);
+}
+
+// A box whose left edge a sensor blended over three pixels, unevenly (a fifth, three fifths and
+// nine tenths of the way down), so that the middle pixel's gradient is the largest across it, with
+// noise of `sigma_m` at the box's depth (none: a renderer's blended step).
+Scene box_with_a_blended_left_edge(double sigma_m) {
+    Scene s = one_box();  // the top is columns 60..100 at 0.55 m, the table 0.6 m
+    std::mt19937 rng(3);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    constexpr std::array<double, 3> kBlend = {0.2, 0.6, 0.9};  // of the way from the table to the top
+    for (int v = 0; v < s.rows; ++v) {
+        if (s.at(70, v) < 0.575f) {  // a row across the box
+            for (int k = 0; k < 3; ++k) s.at(57 + k, v) = static_cast<float>(0.6 - 0.05 * kBlend[k]);
+        }
+        for (int u = 0; u < s.cols; ++u) s.at(u, v) = static_cast<float>(s.at(u, v) + sigma_m * unit(rng));
+    }
+    return s;
+}
+
+// The edge pixels of row v in columns [50, 64]: the box's left edge.
+int left_edge_pixels(const std::vector<int>& edges, const Scene& s, int v) {
+    return static_cast<int>(std::count_if(
+        edges.begin(), edges.end(), [&](int e) { return e / s.cols == v && e % s.cols >= 50 && e % s.cols <= 64; }));
+}
+
+TEST(FindFrameEdges, ASensorsBlendedStepIsOneRidgeWideAtAnyNoiseARenderersKeepsItsBand) {
+    // 0.2 mm: a sensor's, under the noise that is smoothed (kSmoothAboveSigmaM).
+    for (const double sigma_m : {0.0, 0.0002}) {
+        const Scene s = box_with_a_blended_left_edge(sigma_m);
+        Workspace workspace;
+        const ConditionedFrame frame = condition_frame(s.depth_view(), Config{}, workspace);
+        EXPECT_FALSE(frame.smoothed);
+        EXPECT_EQ(from_a_sensor(frame.noise), sigma_m > 0.0);
+        std::vector<int> edges;
+        find_frame_edges(frame, edges);
+        for (int v = 45; v <= 75; ++v) {  // the box's rows, away from its corners
+            EXPECT_EQ(left_edge_pixels(edges, s, v), sigma_m > 0.0 ? 1 : 3) << "row " << v << ", noise " << sigma_m;
+        }
+    }
 }
 
 TEST(FindCandidates, FindsBothAxesOfABoxSeenByANoisyQuantisedSensorWithShadows) {

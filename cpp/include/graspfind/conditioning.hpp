@@ -89,8 +89,11 @@ Config adapted_to_noise(const Config& config, double sigma_m);
 // kSensorBlendPx blended pixels; a rendered frame's edges are read as they are.
 constexpr double kRenderedNoiseM = 1e-5;
 constexpr int kSensorBlendPx = 2;
+inline bool from_a_sensor(const NoiseEstimate& noise) {
+    return noise.sigma_m() > kRenderedNoiseM;
+}
 inline int blend_px_for(const NoiseEstimate& noise) {
-    return noise.sigma_m() > kRenderedNoiseM ? kSensorBlendPx : 0;
+    return from_a_sensor(noise) ? kSensorBlendPx : 0;
 }
 
 // Noise above this (metres, at the reference depth) is smoothed: below it the configured

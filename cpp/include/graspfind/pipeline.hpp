@@ -52,6 +52,10 @@ struct ConditionedFrame {
 };
 ConditionedFrame condition_frame(const DepthView& depth, const Config& config, Workspace& workspace);
 
+// The edge pixels the search starts from, into `edges`: find_steps at the frame's thresholds,
+// and on a sensor's frame (from_a_sensor) keep_ridges, each blended step one ridge wide.
+void find_frame_edges(const ConditionedFrame& frame, std::vector<int>& edges);
+
 // What the pipeline made of one frame, stage by stage, so that an empty result says which stage
 // emptied it and why: the readings, the conditioning, the thresholds used, the search's
 // rejections by test, the objects and the grasps.
