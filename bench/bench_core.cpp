@@ -276,7 +276,11 @@ json bench_frame(const Frame& f, int warmup, int runs, int n_best) {
     gf::ConditionedFrame frame;
     stage("condition_frame", [&] { frame = gf::condition_frame(depth, config, workspace); });
     const gf::Config& used = frame.config;
-    stage("find_frame_edges", [&] { gf::find_frame_edges(frame, edges); });
+    const std::vector<int> kept_sharp = workspace.edges;  // what a smoothed frame's edges start from
+    stage("find_frame_edges", [&] {
+        edges = kept_sharp;
+        gf::find_frame_edges(frame, edges);
+    });
     stage("search_pairs", [&] {  // with the gradient tiles and object regions it reads, afresh as on every frame
         gradient.reset(frame.depth);
         objects.reset(frame.depth, rgb, used, frame.support, camera);

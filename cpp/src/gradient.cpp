@@ -316,10 +316,14 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                                    const double dx = central_difference(depth, r, c, 0, 1);
                                    const double dy = central_difference(depth, r, c, 1, 0);
                                    if (std::isnan(dx) || std::isnan(dy)) return false;  // not find_edges'
-                                   const double x = step_part(depth, r, c, 0, 1, dx);
-                                   const double y = step_part(depth, r, c, 1, 0, dy);
                                    const double z = depth.at(r, c);
                                    const double floor = std::max(t, sigmas * z * z);
+                                   // A step part is at most its difference: where the difference
+                                   // is under the noise's floor, so is the step, and its slopes
+                                   // need not be read (most of a noisy frame's far edges).
+                                   if (dx * dx + dy * dy < floor * floor) return true;
+                                   const double x = step_part(depth, r, c, 0, 1, dx);
+                                   const double y = step_part(depth, r, c, 1, 0, dy);
                                    return x * x + y * y < floor * floor;
                                }),
                 edges.end());

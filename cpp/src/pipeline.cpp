@@ -143,7 +143,8 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
     const DepthView conditioned = view_of(workspace.conditioned, depth.rows, depth.cols);
     if (smooth) {
         // Only steps are kept sharp: a slope's window mean is the slope itself, and what the
-        // noise alone made an edge is what the smoothing is for.
+        // noise alone made an edge is what the smoothing is for. They stay in workspace.edges for
+        // find_frame_edges.
         find_steps(conditioned, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, workspace.edges);
         smooth_away_from_edges(workspace.conditioned, depth.rows, depth.cols, workspace.edges, kSmoothingRadiusPx,
                                workspace.smoothing);
@@ -154,7 +155,16 @@ ConditionedFrame condition_frame(const DepthView& depth, const Config& config, W
 }
 
 void find_frame_edges(const ConditionedFrame& frame, std::vector<int>& edges) {
-    find_steps(frame.depth, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, edges);
+    const auto threshold = static_cast<float>(frame.config.edge_threshold);
+    if (frame.smoothed) {
+        // The smoothing left each kept step's window as it was, so those steps are edges still,
+        // with the same gradient, and a second full pass would find few others (1-18 in 1,000-1,300
+        // on the active-stereo views, each beside a kept step). Their slopes beside, read again
+        // on the smoothed depth, drop the few that were slopes under the noise.
+        keep_steps(frame.depth, threshold, edges, frame.noise.sigma_1m);
+    } else {
+        find_steps(frame.depth, threshold, frame.noise.sigma_1m, edges);
+    }
     // A sensor's blended step is an edge band two to four pixels wide, whose every pixel started
     // the same pair again (an active-stereo frame: 1,266 edge pixels and 677 candidates on three
     // boxes, against 954 and 269 clean). It blends them at any noise, smoothed or not (active

@@ -298,6 +298,22 @@ TEST(FindFrameEdges, ASensorsBlendedStepIsOneRidgeWideAtAnyNoiseARenderersKeepsI
     }
 }
 
+TEST(FindFrameEdges, OnASmoothedFrameAreTheStepsKeptSharpWithoutASecondPassOverTheFrame) {
+    const Scene s = as_a_sensor_sees_it(one_box(), 0.006, 4);  // 2.2 mm at 0.6 m
+    Workspace workspace;
+    const ConditionedFrame frame = condition_frame(s.depth_view(), Config{}, workspace);
+    ASSERT_TRUE(frame.smoothed);
+    std::vector<int> edges = workspace.edges;  // the steps the smoothing kept sharp
+    find_frame_edges(frame, edges);
+    // What a second full pass over the smoothed frame finds: a superset, larger by a few at most.
+    std::vector<int> full;
+    find_steps(frame.depth, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, full);
+    keep_ridges(frame.depth, full);
+    ASSERT_GT(full.size(), 100u);
+    EXPECT_TRUE(std::includes(full.begin(), full.end(), edges.begin(), edges.end()));
+    EXPECT_GE(edges.size(), full.size() * 97 / 100);
+}
+
 TEST(FindCandidates, FindsBothAxesOfABoxSeenByANoisyQuantisedSensorWithShadows) {
     for (const double sigma_1m : {0.0, 0.003, 0.006, 0.01}) {  // up to 3.6 mm at 0.6 m
         const Scene s = as_a_sensor_sees_it(one_box(), sigma_1m, 4);

@@ -48,12 +48,14 @@ struct ConditionedFrame {
     Config config;
     long long valid_pixels = 0;  //!< the given depth's pixels with a reading
     int filled_pixels = 0;
-    bool smoothed = false;
+    bool smoothed = false;  //!< noise smoothed away from the steps, left in workspace.edges
 };
 ConditionedFrame condition_frame(const DepthView& depth, const Config& config, Workspace& workspace);
 
 // The edge pixels the search starts from, into `edges`: find_steps at the frame's thresholds,
-// and on a sensor's frame (from_a_sensor) keep_ridges, each blended step one ridge wide.
+// and on a sensor's frame (from_a_sensor) keep_ridges, each blended step one ridge wide. On a
+// smoothed frame `edges` must hold the steps condition_frame kept sharp (it leaves them in
+// workspace.edges), and is narrowed in place: no second pass over the frame.
 void find_frame_edges(const ConditionedFrame& frame, std::vector<int>& edges);
 
 // What the pipeline made of one frame, stage by stage, so that an empty result says which stage
