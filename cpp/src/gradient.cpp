@@ -329,7 +329,7 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                 edges.end());
 }
 
-void keep_ridges(const DepthView& depth, std::vector<int>& edges) {
+void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatness_tolerance_m) {
     // The central differences at (r, c), NaN where they cannot be read.
     struct Differences {
         double x, y;
@@ -339,6 +339,7 @@ void keep_ridges(const DepthView& depth, std::vector<int>& edges) {
     const auto gradient_at = [&](int r, int c) {
         return Differences{central_difference(depth, r, c, 0, 1), central_difference(depth, r, c, 1, 0)};
     };
+    const auto inside = [&](int y, int x) { return y >= 0 && x >= 0 && y < depth.rows && x < depth.cols; };
     // The neighbour across the edge: the gradient's direction rounded to the nearest of the
     // eight (tan 22.5 degrees splits them).
     constexpr double kTan22_5 = 0.41421356237309503;
@@ -351,15 +352,30 @@ void keep_ridges(const DepthView& depth, std::vector<int>& edges) {
             kept.push_back(e);  // not find_edges': left as it is
             continue;
         }
+        // Along the gradient (k > 0) the depth grows: outward, towards the step's far side.
         const int su = std::abs(g.x) > kTan22_5 * std::abs(g.y) ? (g.x > 0.0 ? 1 : -1) : 0;
         const int sv = std::abs(g.y) > kTan22_5 * std::abs(g.x) ? (g.y > 0.0 ? 1 : -1) : 0;
-        const auto at_most_here = [&](int k) {  // a neighbour off the image or unreadable counts 0
-            const int y = r + k * sv, x = c + k * su;
-            if (y < 0 || x < 0 || y >= depth.rows || x >= depth.cols) return true;
-            const Differences there = gradient_at(y, x);
-            return there.unreadable() || there.squared() <= g.squared();
+        // Whether the outward neighbour (k = 1) is no far side: a pixel or two beyond it lies
+        // farther than it by the tolerance, so that it could start the pair itself.
+        const auto outward_starts_the_pair = [&]() {
+            const double z = depth.at(r + sv, c + su);
+            if (!valid_depth(z)) return false;
+            for (const int k : {2, 3}) {
+                const int y = r + k * sv, x = c + k * su;
+                if (!inside(y, x)) return false;
+                const double beyond = depth.at(y, x);
+                if (valid_depth(beyond) && beyond - z > flatness_tolerance_m) return true;
+            }
+            return false;
         };
-        if (at_most_here(-1) && at_most_here(1)) kept.push_back(e);
+        const auto gives_way_to = [&](int k) {  // a neighbour off the image or unreadable: no
+            const int y = r + k * sv, x = c + k * su;
+            if (!inside(y, x)) return false;
+            const Differences there = gradient_at(y, x);
+            if (there.unreadable() || there.squared() <= g.squared()) return false;
+            return k < 0 || outward_starts_the_pair();
+        };
+        if (!gives_way_to(-1) && !gives_way_to(1)) kept.push_back(e);
     }
     edges.swap(kept);
 }

@@ -308,7 +308,7 @@ TEST(FindFrameEdges, OnASmoothedFrameAreTheStepsKeptSharpWithoutASecondPassOverT
     // What a second full pass over the smoothed frame finds: a superset, larger by a few at most.
     std::vector<int> full;
     find_steps(frame.depth, static_cast<float>(frame.config.edge_threshold), frame.noise.sigma_1m, full);
-    keep_ridges(frame.depth, full);
+    keep_ridges(frame.depth, full, frame.config.flatness_tolerance_m);
     ASSERT_GT(full.size(), 100u);
     EXPECT_TRUE(std::includes(full.begin(), full.end(), edges.begin(), edges.end()));
     EXPECT_GE(edges.size(), full.size() * 97 / 100);

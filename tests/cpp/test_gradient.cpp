@@ -444,10 +444,25 @@ TEST(KeepRidges, ABlendedStepKeepsTheMiddleOfItsBandAndASharpOneBothSides) {
         return u;
     };
     EXPECT_EQ(at_row_60(edges), (std::vector<int>{59, 60, 99, 100, 101, 102}));
-    keep_ridges(s.depth_view(), edges);
+    keep_ridges(s.depth_view(), edges, 0.004);
     EXPECT_EQ(at_row_60(edges), (std::vector<int>{59, 60, 100, 101}));
     // In order, and only what was there.
     EXPECT_TRUE(std::is_sorted(edges.begin(), edges.end()));
+}
+
+TEST(KeepRidges, ASharpStepKeepsItsNearPixelWhereTheNoiseMakesTheFarOneSteeper) {
+    // The box's left side, a sharp step: the table's 0.6 m at column 59, the box's 0.5 m from 60.
+    // A millimetre more depth two pixels out makes the table pixel's gradient the larger (50.5
+    // against 50 mm); the box's pixel is the pair's contact and stays.
+    test::Scene s;
+    s.boxes.push_back({80.0, 60.0, 40.0, 40.0, 0.0, 0.1});
+    s.render();
+    ASSERT_LT(s.at(60, 60), 0.55f);
+    ASSERT_GT(s.at(59, 60), 0.55f);
+    s.at(58, 60) = 0.601f;
+    std::vector<int> edges{60 * s.cols + 59, 60 * s.cols + 60};
+    keep_ridges(s.depth_view(), edges, 0.004);
+    EXPECT_EQ(edges, (std::vector<int>{60 * s.cols + 59, 60 * s.cols + 60}));
 }
 
 TEST(KeepRidges, KeepsAnEdgePixelWhoseGradientCannotBeRead) {
@@ -455,7 +470,7 @@ TEST(KeepRidges, KeepsAnEdgePixelWhoseGradientCannotBeRead) {
     s.render();
     std::vector<int> edges{0, 5 * s.cols + 7};  // the corner pixel: no central difference
     s.at(8, 5) = 0.0f;                          // beside the second: none there either
-    keep_ridges(s.depth_view(), edges);
+    keep_ridges(s.depth_view(), edges, 0.004);
     EXPECT_EQ(edges, (std::vector<int>{0, 5 * s.cols + 7}));
 }
 

@@ -63,8 +63,11 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
 // neighbours' across the edge (along the gradient, to the nearest of eight directions): one pixel
 // a step, or two where they tie. A sensor that blends a step over two or three pixels (a stereo
 // camera's window, its edge filter) gives an edge band that wide, each of whose pixels started a
-// pair of its own, the same pair a pixel apart.
-void keep_ridges(const DepthView& depth, std::vector<int>& edges);
+// pair of its own, the same pair a pixel apart. A pixel gives way to its farther neighbour only
+// where that one could start the pair itself (a pixel or two beyond it lies farther by more than
+// flatness_tolerance_m, the search's near-side rule): a sharp step's two pixels tie but for the
+// noise, and the near one, the pair's contact, must not be lost to the far one at random.
+void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatness_tolerance_m);
 
 // find_edges, then keep_steps on its list: the edge pixels that are steps, into `out`.
 void find_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& out);
