@@ -269,7 +269,9 @@ Scene box_with_a_blended_left_edge(double sigma_m) {
     constexpr std::array<double, 3> kBlend = {0.2, 0.6, 0.9};  // of the way from the table to the top
     for (int v = 0; v < s.rows; ++v) {
         if (s.at(70, v) < 0.575f) {  // a row across the box
-            for (int k = 0; k < 3; ++k) s.at(57 + k, v) = static_cast<float>(0.6 - 0.05 * kBlend[k]);
+            for (std::size_t k = 0; k < kBlend.size(); ++k) {
+                s.at(57 + static_cast<int>(k), v) = static_cast<float>(0.6 - 0.05 * kBlend[k]);
+            }
         }
         for (int u = 0; u < s.cols; ++u) s.at(u, v) = static_cast<float>(s.at(u, v) + sigma_m * unit(rng));
     }
