@@ -188,8 +188,13 @@ private:
         const Contact p1{r, c, *n1, z1, Eigen::Vector2d(-n1->v, n1->u)};
         // A contour pixel that gives no pair across the body is still tried as the edge of a flat
         // top (a vertical face's edge passes on_contour too), and counted by that test alone.
-        if (const auto level = on_contour(p1)) {
-            if (auto cand = across_curved_body(p1, *level, limits)) return cand;
+        // On a sensor's frame the contour is read where the surface starts, past a blended band
+        // (surface_start): a blended pixel's chord to the top runs along the view at any step,
+        // a box's edge too.
+        const double dominant_in = std::max(std::abs(n1->u), std::abs(n1->v));
+        const Contact contour_at = surface_start(p1, -n1->u / dominant_in, -n1->v / dominant_in).first;
+        if (const auto level = on_contour(contour_at)) {
+            if (auto cand = across_curved_body(contour_at, *level, limits)) return cand;
         }
         const Eigen::Vector2d at(c, r), inward(-n1->u, -n1->v);
         const std::optional<Plane> plane = surface_beside(p1);

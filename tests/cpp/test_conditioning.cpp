@@ -316,6 +316,49 @@ TEST(FindFrameEdges, OnASmoothedFrameAreTheStepsKeptSharpWithoutASecondPassOverT
     EXPECT_GE(edges.size(), full.size() * 97 / 100);
 }
 
+// The box as a stereo camera blends its sides: each pixel whose 3 x 3 window spans a step takes
+// the window's mean (a band two pixels wide, between the top and the table), and noise of
+// `sigma_m` everywhere.
+Scene blended_by_a_sensor(const Scene& clean, double sigma_m) {
+    Scene s = clean;
+    std::mt19937 rng(5);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    for (int v = 1; v + 1 < s.rows; ++v) {
+        for (int u = 1; u + 1 < s.cols; ++u) {
+            double sum = 0.0, lo = 1e9, hi = 0.0;
+            for (int dv = -1; dv <= 1; ++dv) {
+                for (int du = -1; du <= 1; ++du) {
+                    const double z = clean.depth[static_cast<std::size_t>((v + dv) * s.cols + u + du)];
+                    sum += z;
+                    lo = std::min(lo, z);
+                    hi = std::max(hi, z);
+                }
+            }
+            if (hi - lo > 0.02) s.at(u, v) = static_cast<float>(sum / 9.0);
+        }
+    }
+    for (float& z : s.depth) z = static_cast<float>(z + sigma_m * unit(rng));
+    return s;
+}
+
+TEST(FindCandidates, ABoxsBlendedSideIsNoCurvedContourAndItsContactsLieOnTheTop) {
+    // Read at the blended pixel, the chord to the top runs along the view, as at a lying
+    // cylinder's contour; read where the surface starts, past the band, it is the flat top's.
+    const Scene clean = one_box();  // the top 0.55 m, the table 0.6 m
+    const Scene s = blended_by_a_sensor(clean, 0.0002);
+    Workspace workspace;
+    Explanation why;
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, test::camera_for(s), Config{}, workspace, &why);
+    SCOPED_TRACE(why.summary());
+    EXPECT_GT(why.noise.sigma_m(), kRenderedNoiseM);
+    ASSERT_GE(cands.size(), 10u);
+    for (const Candidate& c : cands) {
+        for (const Eigen::Vector2i& p : {c.p1, c.p2}) {
+            EXPECT_LT(s.depth[static_cast<std::size_t>(p.y() * s.cols + p.x())], 0.555f) << p.transpose();
+        }
+    }
+}
+
 TEST(FindCandidates, FindsBothAxesOfABoxSeenByANoisyQuantisedSensorWithShadows) {
     for (const double sigma_1m : {0.0, 0.003, 0.006, 0.01}) {  // up to 3.6 mm at 0.6 m
         const Scene s = as_a_sensor_sees_it(one_box(), sigma_1m, 4);
