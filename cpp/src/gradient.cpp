@@ -3,6 +3,7 @@
 #include "graspfind/depth.hpp"
 
 #include "cpu.hpp"
+#include "walk.hpp"
 #include "kernels/gradient_avx2.hpp"
 
 #include <algorithm>
@@ -355,18 +356,11 @@ void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatnes
         // Along the gradient (k > 0) the depth grows: outward, towards the step's far side.
         const int su = std::abs(g.x) > kTan22_5 * std::abs(g.y) ? (g.x > 0.0 ? 1 : -1) : 0;
         const int sv = std::abs(g.y) > kTan22_5 * std::abs(g.x) ? (g.y > 0.0 ? 1 : -1) : 0;
-        // Whether the outward neighbour (k = 1) is no far side: a pixel or two beyond it lies
-        // farther than it by the tolerance, so that it could start the pair itself.
+        // Whether the outward neighbour (k = 1) is no far side, so that it could start the pair
+        // itself: the search's near-side rule at it.
         const auto outward_starts_the_pair = [&]() {
             const double z = depth.at(r + sv, c + su);
-            if (!valid_depth(z)) return false;
-            for (const int k : {2, 3}) {
-                const int y = r + k * sv, x = c + k * su;
-                if (!inside(y, x)) return false;
-                const double beyond = depth.at(y, x);
-                if (valid_depth(beyond) && beyond - z > flatness_tolerance_m) return true;
-            }
-            return false;
+            return valid_depth(z) && falls_away_within_two(depth, r + sv, c + su, su, sv, z, flatness_tolerance_m);
         };
         const auto gives_way_to = [&](int k) {  // a neighbour off the image or unreadable: no
             const int y = r + k * sv, x = c + k * su;

@@ -162,15 +162,7 @@ bool EdgeNormals::may_be_near_side(int r, int c, double z1) const {
 bool EdgeNormals::on_near_side(int r, int c, const ImageNormal& n, double z1) const {
     const double dom = std::max(std::abs(n.u), std::abs(n.v));
     // (k n.u) / dom for k = 1, 2: doubling is exact, so (2 n.u) / dom = 2 (n.u / dom).
-    const double step_u = n.u / dom, step_v = n.v / dom;
-    for (int k = 1; k <= 2; ++k) {
-        const int u = pixel_at(c, k * step_u);
-        const int v = pixel_at(r, k * step_v);
-        if (u < 0 || v < 0 || u >= cols_ || v >= rows_) return false;
-        const double z_out = depth_.at(v, u);
-        if (valid_depth(z_out) && z_out - z1 > flatness_tolerance_m_) return true;
-    }
-    return false;
+    return falls_away_within_two(depth_, r, c, n.u / dom, n.v / dom, z1, flatness_tolerance_m_);
 }
 
 }  // namespace graspfind

@@ -6,6 +6,7 @@
 // at a time that gives the same bits.
 #pragma once
 
+#include "graspfind/depth.hpp"
 #include "graspfind/types.hpp"
 
 namespace graspfind {
@@ -25,6 +26,20 @@ inline int round_to_int(double x) {
 // half-pixel offset up on both sides of a mirror: +0.5 and -0.5 from the same column differ).
 inline int pixel_at(int origin, double offset) {
     return origin + round_to_int(offset);
+}
+
+// The search's near-side rule: whether within two pixels of (r, c) along (step_u, step_v) (one of
+// them +-1; pixel_at's rounding) a valid depth lies farther than z by more than tolerance_m, so
+// that (r, c), at depth z, lies on the near side of a step. Looks no further than the image.
+inline bool falls_away_within_two(const DepthView& depth, int r, int c, double step_u, double step_v, double z,
+                                  double tolerance_m) {
+    for (int k = 1; k <= 2; ++k) {
+        const int u = pixel_at(c, k * step_u), v = pixel_at(r, k * step_v);
+        if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) return false;
+        const double beyond = depth.at(v, u);
+        if (valid_depth(beyond) && beyond - z > tolerance_m) return true;
+    }
+    return false;
 }
 
 // A walk from the edge pixel (r, c) at depth z1. One of su, sv is exactly +-1 (a direction over
