@@ -8,6 +8,9 @@
 #include "on_object.hpp"
 #include "walk.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -15,7 +18,7 @@
 #include <string>
 #include <utility>
 
-// About 490 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
+// About 620 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
 // the surface tests) share the frame's state (normals, plane, limits, counts) and run per edge
 // pixel on the hot path; split over files they would pass that state through every call. The
 // normals, the walk and the object regions, which stand alone, have their own units.
@@ -328,6 +331,7 @@ private:
     struct Level {
         Plane plane;
         Eigen::Vector2d walk;  //!< the image direction square to the edge in the level plane
+        bool contour_seen;     //!< the chords at p1 ran along the view (else round_section decides)
     };
     std::optional<Level> on_contour(const Contact& p1) const {
         if (!camera_ || !support_normal_) return std::nullopt;
@@ -336,13 +340,16 @@ private:
         const Eigen::Vector2d at(p1.c, p1.r), inward(-p1.normal.u, -p1.normal.v);
         Level level{Plane{*support_normal_, *x1, ray_plane(*camera_, at, *support_normal_, *x1),
                           ray_plane(*camera_, at + p1.tangent, *support_normal_, *x1)},
-                    inward};
+                    inward, false};
         if (const auto d = perpendicular_in_plane(*camera_, at, level.plane.at_p1, level.plane.at_along, inward,
                                                   level.plane.normal)) {
             level.walk = *d;
         }
         const auto ahead = ray_plane(*camera_, at + level.walk, *support_normal_, *x1);
-        if (!ahead || !along_view_at_contour(at, level.walk, *x1, *ahead)) return std::nullopt;
+        if (!ahead) return std::nullopt;
+        level.contour_seen = along_view_at_contour(at, level.walk, *x1, *ahead);
+        // A sensor blurs the chords at a contour (round_section): its pixel is tried across the body.
+        if (!level.contour_seen && blend_px_ == 0) return std::nullopt;
         return level;
     }
 
@@ -359,17 +366,121 @@ private:
                      static_cast<int>(limits.max_px * dominant),
                      p1.z,
                      config_.flatness_tolerance_m};
+        // A contour the chords did not show (a sensor's) is tried only on a body that rises by the
+        // tolerance within the blend and a small body's rise: a circle of radius R rises by t within
+        // t^2 / 2R of its contour, and R is at least half min_width. A face seen square (a box's
+        // top from above) never rises: the walk leaves it there, not at its far edge.
+        int rise_within = w.max_steps + 1;
+        if (!level.contour_seen) {
+            const double tolerance_px = config_.flatness_tolerance_m * camera_->fx / p1.z;
+            rise_within =
+                2 * blend_px_ + static_cast<int>(std::ceil(tolerance_px * tolerance_px / limits.min_px * dominant));
+        }
         Fall fell;
-        const WalkEnd end = walk_over_crest(w, fell);
+        const WalkEnd end = walk_over_crest(w, rise_within, fell);
         if (end != WalkEnd::fell) return rejected(walk_rejection(end));
         const Eigen::Vector3d& x1 = level.plane.point;
         const auto x2 = point_at(depth_, *camera_, fell.last_u, fell.last_v);
-        if (!x2 || !along_view_at_contour(Eigen::Vector2d(p1.c, p1.r), walk, x1, *x2) ||
-            !along_view_at_contour(Eigen::Vector2d(fell.last_u, fell.last_v), -walk, *x2, x1)) {
+        if (!x2) return rejected(&SearchCounts::partner_corner);
+        const bool contours_seen = level.contour_seen &&
+                                   along_view_at_contour(Eigen::Vector2d(p1.c, p1.r), walk, x1, *x2) &&
+                                   along_view_at_contour(Eigen::Vector2d(fell.last_u, fell.last_v), -walk, *x2, x1);
+        if (!contours_seen && !(blend_px_ > 0 && round_section(p1, limits, w, fell, x1, *x2))) {
             return rejected(&SearchCounts::partner_corner);
         }
         return partner(p1, limits, level.plane, w, fell, false);
     }
+
+    // A sensor's depth at an occluding contour is what its matching window makes of the body and
+    // of what lies beyond: over the last pixels the body's fall to its contour is cut short (a
+    // RealSense's 80 mm mug at 0.48 m falls 0.2-1.4 mm a pixel there, where its circle falls 7 mm
+    // in the first), so the chords that along_view_at_contour reads lie along the closing line,
+    // as on a face seen square. The body's section still shows its contour. The walk's points,
+    // in the plane square to the contour's 3-D direction (read a pad's half-length along the edge,
+    // inside the blend), must lie on a circle: within a quarter of the flatness tolerance, past
+    // the blend at either end, with its centre beyond the contacts from the camera (a convex
+    // body, not a bowl's inside). And where the ray through each contact pixel meets that circle
+    // (or passes it within the flatness tolerance), its normal must lie within the friction cone
+    // of the closing line, as along_view_at_contour asks of the chords. A box seen across a
+    // corner (two planes) or a face seen at an angle fits no such circle.
+    bool round_section(const Contact& p1, const Limits& limits, const Walk& w, const Fall& fell,
+                       const Eigen::Vector3d& x1, const Eigen::Vector3d& x2) const {
+        const int trim = 2 * blend_px_;
+        const int last = fell.k - 1;  // the walk's pixels 0..last lie on the body
+        if (last - 2 * trim < kRoundSectionPoints) return false;
+        // First, and cheaply, no plane and no hollow: over a plane the inverse depth is affine in
+        // the pixel, so its second difference at the walk's quarter points is nought, where a
+        // convex circle's depth there comes nearer by a quarter of its radius (a bowl's goes farther).
+        const auto inverse_depth = [&](int k) {
+            return 1.0 / depth_.at(pixel_at(w.r, w.sv * k), pixel_at(w.c, w.su * k));
+        };
+        const int quarter = last / 4;
+        const double bend = inverse_depth(quarter) - 2.0 * inverse_depth(2 * quarter) + inverse_depth(3 * quarter);
+        if (!(-bend * p1.z * p1.z > config_.flatness_tolerance_m / 4.0)) return false;
+        const double half = limits.contact_px / 2;
+        const auto inside_along = [&](double s) {
+            return point_at(depth_, *camera_, round_to_int(p1.c - p1.normal.u * trim + p1.tangent.x() * s),
+                            round_to_int(p1.r - p1.normal.v * trim + p1.tangent.y() * s));
+        };
+        const auto axis = direction_between(inside_along(-half), inside_along(half));
+        if (!axis) return false;
+        Eigen::Vector3d e1 = x2 - x1;
+        e1 -= e1.dot(*axis) * *axis;
+        if (!(e1.norm() > 0.0)) return false;
+        e1.normalize();
+        const Eigen::Vector3d e2 = axis->cross(e1);
+        const auto in_section = [&](const Eigen::Vector3d& x) {
+            const Eigen::Vector3d d = x - x1;
+            return Eigen::Vector2d(d.dot(e1), d.dot(e2));
+        };
+        // Kasa's algebraic circle fit, x^2 + y^2 + D x + E y + F = 0 in least squares: one 3 x 3
+        // solve over the points, where a geometric fit would iterate.
+        // The walk's pixels are on valid depth (walk_over_crest), so each has its point.
+        const auto walked = [&](int k) {
+            return in_section(*point_at(depth_, *camera_, pixel_at(w.c, w.su * k), pixel_at(w.r, w.sv * k)));
+        };
+        Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+        for (int k = trim; k <= last - trim; ++k) {
+            const Eigen::Vector2d q = walked(k);
+            const Eigen::Vector3d row(q.x(), q.y(), 1.0);
+            normal_matrix += row * row.transpose();
+            rhs -= row * q.squaredNorm();
+        }
+        const Eigen::Vector3d def = normal_matrix.ldlt().solve(rhs);
+        const Eigen::Vector2d centre(-def.x() / 2.0, -def.y() / 2.0);
+        const double radius_squared = centre.squaredNorm() - def.z();
+        if (!std::isfinite(radius_squared) || !(radius_squared > 0.0)) return false;
+        const double radius = std::sqrt(radius_squared);
+        double residual = 0.0;
+        for (int k = trim; k <= last - trim; ++k) residual += std::pow((walked(k) - centre).norm() - radius, 2);
+        const double tolerance = config_.flatness_tolerance_m;
+        if (!(std::sqrt(residual / (last - 2 * trim + 1)) <= tolerance / 4.0)) return false;
+        // Each contact's ray, in the section: where it meets the circle (or, missing it by at most
+        // the tolerance, passes nearest), the normal must lie within the friction cone of the
+        // closing line, outward: -e1 at x1, e1 at x2.
+        const double cos_cone = std::cos(cone_angle_);
+        const auto holds = [&](const Eigen::Vector3d& x, double outward) {
+            const Eigen::Vector2d q = in_section(x);
+            Eigen::Vector2d ray(x.dot(e1), x.dot(e2));  // x is on its ray from the camera
+            if (!(ray.norm() > 0.0)) return false;
+            ray.normalize();
+            const Eigen::Vector2d from_centre = q - centre;
+            const double b = ray.dot(from_centre);
+            if (!(b < 0.0)) return false;  // the centre lies beyond the contact: a convex body
+            const double discriminant = b * b - (from_centre.squaredNorm() - radius_squared);
+            double t = -b;  // the ray's point nearest the centre
+            if (discriminant >= 0.0) {
+                t = -b - std::sqrt(discriminant);  // where the ray enters the circle
+            } else if (std::sqrt(radius_squared - discriminant) > radius + tolerance) {
+                return false;  // sqrt(|q - centre|^2 - b^2): the ray's distance from the centre
+            }
+            const Eigen::Vector2d normal = (q + t * ray - centre).normalized();
+            return outward * normal.x() >= cos_cone;
+        };
+        return holds(x1, -1.0) && holds(x2, 1.0);
+    }
+    static constexpr int kRoundSectionPoints = 6;  // fewer past the blend fit any circle
 
     // Over a convex body seen from outside, the depth along a line across it comes nearer up to
     // the crest and goes farther after it: the walk from the contour pixel (w.r, w.c) fails
@@ -377,7 +488,8 @@ private:
     // second body, or something on top), and falls at the first pixel farther than the start by
     // more than the tolerance and than the pixel before it: beyond the far contour. The body must
     // rise by more than the tolerance above its contour, or it is no curved body (in_front too).
-    WalkEnd walk_over_crest(const Walk& w, Fall& fell) const {
+    // By step rise_within the body must have risen so.
+    WalkEnd walk_over_crest(const Walk& w, int rise_within, Fall& fell) const {
         double nearest = w.z1, farthest_after_crest = 0.0, previous = w.z1;
         bool past_crest = false;
         int last_u = w.c, last_v = w.r;
@@ -398,6 +510,7 @@ private:
                 farthest_after_crest = std::max(farthest_after_crest, z);
             }
             nearest = std::min(nearest, z);
+            if (k >= rise_within && !(w.z1 - nearest > w.tolerance_m)) return WalkEnd::in_front;
             previous = z;
             last_u = u;
             last_v = v;

@@ -120,3 +120,60 @@ TEST(CurvedBodies, TwoLyingCylindersSideBySideAreNotGraspedAsOne) {
         }
     }
 }
+
+namespace {
+
+// What a stereo sensor makes of a frame (round_section, search.cpp): each body pixel the mean of
+// the body within three columns, as a matching window blends it, so the fall to each contour is
+// cut short over its last pixels; and a deterministic +-0.3 mm of noise everywhere, so the frame
+// reads as a sensor's.
+std::vector<float> as_a_stereo_sensor_sees(const std::vector<float>& depth) {
+    constexpr int kWindow = 3;
+    std::vector<float> out = depth;
+    const auto on_body = [&](int v, int u) { return depth[static_cast<std::size_t>(v * kCols + u)] < kTableM - 1e-3; };
+    for (int v = 0; v < kRows; ++v) {
+        for (int u = 0; u < kCols; ++u) {
+            if (!on_body(v, u)) continue;
+            double sum = 0.0;
+            int n = 0;
+            for (int x = std::max(0, u - kWindow); x <= std::min(kCols - 1, u + kWindow); ++x) {
+                if (on_body(v, x)) {
+                    sum += depth[static_cast<std::size_t>(v * kCols + x)];
+                    ++n;
+                }
+            }
+            out[static_cast<std::size_t>(v * kCols + u)] = static_cast<float>(sum / n);
+        }
+    }
+    for (int v = 0; v < kRows; ++v) {
+        for (int u = 0; u < kCols; ++u) {
+            const int step = (u * 7919 + v * 104729) % 13 - 6;
+            out[static_cast<std::size_t>(v * kCols + u)] += static_cast<float>(0.0003 * step / 6.0);
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+// The chords at the blurred contour run along the closing line, as on a face seen square; the
+// section across the body is still a circle the contours' rays touch.
+TEST(CurvedBodies, ALyingCylinderAStereoSensorBlurredAtItsContoursIsStillGraspedAcross) {
+    const double r = 0.03;
+    const auto cands =
+        candidates_on(as_a_stereo_sensor_sees(render([&](double x) { return lying_cylinder(x, 0.0, r); })));
+    const double body_px = 2.0 * r * kCamera.fx / (kTableM - r);
+    const auto across = std::count_if(cands.begin(), cands.end(), [&](const Candidate& c) {
+        return closes_across(c) && std::abs(c.width_px - body_px) < 4.0;
+    });
+    EXPECT_GT(across, 20);
+}
+
+TEST(CurvedBodies, APlaneRoofAStereoSensorBlurredIsStillNoCurvedBody) {
+    const double h = 0.02, half_width = h / std::tan(50.0 * M_PI / 180.0);
+    const auto cands = candidates_on(as_a_stereo_sensor_sees(render([&](double x) {
+        const double z = (kTableM - h) / (1.0 - std::abs(x) * std::tan(50.0 * M_PI / 180.0));
+        return std::abs(z * x) <= half_width ? z : 0.0;
+    })));
+    EXPECT_EQ(std::count_if(cands.begin(), cands.end(), closes_across), 0);
+}

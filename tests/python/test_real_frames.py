@@ -100,3 +100,15 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
     assert grasps, "no grasp"
     on = sum(centre_on_mask(g, mask) for g in grasps)
     assert on >= 0.95 * len(grasps), f"{on} of {len(grasps)} on the object"
+
+
+# A RealSense blurs the last pixels before an occluding contour, so the chords there run along the
+# closing line; the body's section, a circle whose contours' rays touch it, shows the contour
+# instead (round_section, search.cpp). Before it, the red mug was grasped by its handle only and
+# the mustard bottle by its shoulders; both are grasped across the body, 7-8 cm, with fingers that fit.
+@pytest.mark.parametrize("name", ["red_mug", "mustard"])
+def test_a_real_mug_and_bottle_are_grasped_across_their_body(name):
+    depth, _, camera, mask = load(name)
+    grasps = gf.find_grasp(depth, None, camera=camera)
+    across = [g for g in grasps if g.width_m > 0.06 and g.clearance_passed and centre_on_mask(g, mask)]
+    assert across, [(round(g.width_m, 3), g.clearance_passed) for g in grasps]
