@@ -15,6 +15,7 @@ from graspfind.sim.sensors import (
     inpaint_depth,
     occluded_from_second_view,
     render_depth_from,
+    spatial_edge_preserving_filter,
 )
 from graspfind.trials import EVERYDAY_KINDS, SceneTrials, scene_specs
 
@@ -374,3 +375,25 @@ def test_target_table_rejects_zero_scenes_with_status_2(capsys):
         sensor_targets().main(["--scenes-per-kind", "0"])
     assert exit_info.value.code == 2
     assert "--scenes-per-kind: must be at least 1" in capsys.readouterr().err
+
+
+def test_the_spatial_filter_keeps_steps_and_flat_surfaces_and_holes():
+    depth = np.full((20, 60), 0.6)
+    depth[:, 30:] = 0.55  # a 50 mm step: above the filter's 20 mm
+    depth[5:8, 10:14] = 0.0
+    out = spatial_edge_preserving_filter(depth)
+    np.testing.assert_allclose(out, depth, atol=1e-12)
+
+
+def test_the_spatial_filter_flattens_a_curved_bodys_fall_to_its_contour():
+    # A lying cylinder of 40 mm seen from above at 1 mm a pixel, its axis 40 mm above the table:
+    # the contour's step to the table (40 mm) stays, the body's fall before it (7 mm in the first
+    # pixel, less further in) is smoothed, so its last pixels come out nearer than the body.
+    r, x = 40, np.arange(120) - 60.0
+    row = np.where(np.abs(x) < r, 0.6 - r * 1e-3 - np.sqrt(np.clip(r**2 - x**2, 0, None)) * 1e-3, 0.6)
+    out = spatial_edge_preserving_filter(np.tile(row, (9, 1)))[4]
+    body = np.abs(x) < r
+    np.testing.assert_array_equal(out[~body], row[~body])
+    contour = np.flatnonzero(body)[[0, -1]]
+    assert np.all(row[contour] - out[contour] > 2e-3)
+    assert abs(out[60] - row[60]) < 5e-4  # the crest, nearly flat, is kept within half a millimetre

@@ -185,6 +185,41 @@ def smooth_depth_edges(depth, step_m=DEPTH_STEP_M):
     return np.where(edge, total / np.maximum(count, 1.0), depth)
 
 
+def _recursive_pass(z, alpha, delta_m, reverse):
+    """One pass of spatial_edge_preserving_filter along axis 1, all rows at once."""
+    columns = range(z.shape[1] - 1, -1, -1) if reverse else range(z.shape[1])
+    out = z.copy()
+    state = previous = None
+    for c in columns:
+        raw = z[:, c]
+        if state is None:
+            state, previous = raw.copy(), raw.copy()
+            continue
+        same_surface = (raw > 0) & (previous > 0) & (np.abs(raw - previous) < delta_m)
+        state = np.where(same_surface, alpha * raw + (1.0 - alpha) * state, raw)
+        out[:, c] = state
+        previous = raw
+    return out
+
+
+def spatial_edge_preserving_filter(depth, alpha=0.5, delta_m=0.020, iterations=2):
+    """The RealSense SDK's spatial edge-preserving filter (librealsense's `spatial_filter`, after
+    Gastal and Oliveira's domain transform; its defaults: alpha 0.5, delta 20 depth units, 1 mm
+    each at the D400's default scale, 2 iterations): a recursive exponential filter along each row,
+    both ways, then each column, reset wherever neighbours differ by delta_m or more (an edge) or
+    either has no reading. It keeps steps, but smooths across whatever falls by less than delta_m
+    a pixel, so the last pixels before a curved body's contour (a 40 mm cylinder falls 7 mm in its
+    first pixel) come out nearer and flatter than the body: the blurred contour that real D400
+    frames show (`third_party/real_frames/6dof-graspnet`: 0.2-1.4 mm a pixel over a mug's last six)."""
+    z = np.asarray(depth, dtype=np.float64)
+    for _ in range(iterations):
+        z = _recursive_pass(z, alpha, delta_m, reverse=False)
+        z = _recursive_pass(z, alpha, delta_m, reverse=True)
+        z = _recursive_pass(z.T, alpha, delta_m, reverse=False)
+        z = _recursive_pass(z, alpha, delta_m, reverse=True).T
+    return z
+
+
 def quantise_disparity(depth, focal_px, baseline_m, step_px):
     """Depth as a triangulating sensor reports it: disparity d = f b / z rounded to step_px, then
     z = f b / d. The depth step is z^2 step_px / (f b), growing with z squared."""
@@ -348,6 +383,11 @@ class ActiveStereo(SensorModel):
     - Occlusion holes beside near edges: points the right imager cannot see (rendered from it),
       and the datasheet's invalid band at the image's left, which the right imager does not see.
     - Smoothing: the matcher's window rounds depth edges off (smooth_depth_edges).
+    - With `spatial_filter` (the model "active_stereo_filtered"): the SDK's spatial
+      edge-preserving filter, which a user or the RealSense Viewer turns on, smooths across a
+      curved body's fall to its contour (spatial_edge_preserving_filter), as the real tabletop
+      frames show. It runs on the depth before the noise is added, so that the noise on a flat
+      surface stays the datasheet's RMS error.
     - depth_scale 0.001: the D415's and D435's default depth unit, 1 mm.
     """
 
@@ -355,6 +395,7 @@ class ActiveStereo(SensorModel):
     baseline_m: float = 0.050
     depth_scale: float = 0.001
     subpixel_px: float = 0.08
+    spatial_filter: bool = False
 
     def rms_error_m(self, z, focal_px):
         """The datasheet's depth RMS error (m) at depth z (m) for a focal length of focal_px."""
@@ -365,6 +406,8 @@ class ActiveStereo(SensorModel):
         holes = occluded_from_second_view(frame, self.baseline_m)
         holes |= outside_second_view(clean, frame.intrinsics, self.baseline_m)
         z = smooth_depth_edges(clean)
+        if self.spatial_filter:
+            z = spatial_edge_preserving_filter(z)
         z = z + rng.normal(0.0, 1.0, z.shape) * self.rms_error_m(z, frame.intrinsics.fx) * scale
         return np.where(holes, 0.0, z)
 
@@ -415,7 +458,16 @@ class Inpainted(StructuredLight):
         return inpaint_depth(super().degrade(frame, rng, scale), self.inpaint_rescale_factor)
 
 
-SENSORS = {m.name: m for m in (StructuredLight(), ActiveStereo(), IndustrialStructuredLight(), Inpainted())}
+SENSORS = {
+    m.name: m
+    for m in (
+        StructuredLight(),
+        ActiveStereo(),
+        ActiveStereo(name="active_stereo_filtered", spatial_filter=True),
+        IndustrialStructuredLight(),
+        Inpainted(),
+    )
+}
 SENSOR_NAMES = tuple(SENSORS)
 
 
