@@ -373,8 +373,9 @@ private:
         int rise_within = w.max_steps + 1;
         if (!level.contour_seen) {
             const double tolerance_px = config_.flatness_tolerance_m * camera_->fx / p1.z;
-            rise_within =
-                2 * blend_px_ + static_cast<int>(std::ceil(tolerance_px * tolerance_px / limits.min_px * dominant));
+            const double steps = 2 * blend_px_ + std::ceil(tolerance_px * tolerance_px / limits.min_px * dominant);
+            // Clamped before the cast: a min_width of 0 makes it infinite.
+            if (steps < rise_within) rise_within = static_cast<int>(steps);
         }
         Fall fell;
         const WalkEnd end = walk_over_crest(w, rise_within, fell);

@@ -167,6 +167,12 @@ TEST(CurvedBodies, ALyingCylinderAStereoSensorBlurredAtItsContoursIsStillGrasped
         return closes_across(c) && std::abs(c.width_px - body_px) < 4.0;
     });
     EXPECT_GT(across, 20);
+    // No minimum width (allowed: 0) leaves no bound on how soon a body must rise, and no overflow.
+    Config no_minimum;
+    no_minimum.min_width_m = 0.0;
+    const auto unbounded =
+        candidates_on(as_a_stereo_sensor_sees(render([&](double x) { return lying_cylinder(x, 0.0, r); })), no_minimum);
+    EXPECT_GE(std::count_if(unbounded.begin(), unbounded.end(), closes_across), across);
 }
 
 TEST(CurvedBodies, APlaneRoofAStereoSensorBlurredIsStillNoCurvedBody) {
