@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 // About 620 lines, one unit on purpose: PairSearch's steps (the contact, the walk, the partner,
 // the surface tests) share the frame's state (normals, plane, limits, counts) and run per edge
@@ -412,9 +413,7 @@ private:
         // First, and cheaply, no plane and no hollow: over a plane the inverse depth is affine in
         // the pixel, so its second difference at the walk's quarter points is nought, where a
         // convex circle's depth there comes nearer by a quarter of its radius (a bowl's goes farther).
-        const auto inverse_depth = [&](int k) {
-            return 1.0 / depth_.at(pixel_at(w.r, w.sv * k), pixel_at(w.c, w.su * k));
-        };
+        const auto inverse_depth = [&](int k) { return 1.0 / depth_.at(w.v_at(k), w.u_at(k)); };
         const int quarter = last / 4;
         const double bend = inverse_depth(quarter) - 2.0 * inverse_depth(2 * quarter) + inverse_depth(3 * quarter);
         if (!(-bend * p1.z * p1.z > config_.flatness_tolerance_m / 4.0)) return false;
@@ -435,18 +434,17 @@ private:
             return Eigen::Vector2d(d.dot(e1), d.dot(e2));
         };
         // Kasa's algebraic circle fit, x^2 + y^2 + D x + E y + F = 0 in least squares: one 3 x 3
-        // solve over the points, where a geometric fit would iterate.
-        // The walk's pixels are on valid depth (walk_over_crest), so each has its point.
-        const auto walked = [&](int k) {
-            return in_section(*point_at(depth_, *camera_, pixel_at(w.c, w.su * k), pixel_at(w.r, w.sv * k)));
-        };
+        // solve over the points, where a geometric fit would iterate. The walk's pixels are on
+        // valid depth (walk_over_crest), so each has its point.
+        section_.clear();
         Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Zero();
         Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
         for (int k = trim; k <= last - trim; ++k) {
-            const Eigen::Vector2d q = walked(k);
+            const Eigen::Vector2d q = in_section(*point_at(depth_, *camera_, w.u_at(k), w.v_at(k)));
             const Eigen::Vector3d row(q.x(), q.y(), 1.0);
             normal_matrix += row * row.transpose();
             rhs -= row * q.squaredNorm();
+            section_.push_back(q);
         }
         const Eigen::Vector3d def = normal_matrix.ldlt().solve(rhs);
         const Eigen::Vector2d centre(-def.x() / 2.0, -def.y() / 2.0);
@@ -454,9 +452,9 @@ private:
         if (!std::isfinite(radius_squared) || !(radius_squared > 0.0)) return false;
         const double radius = std::sqrt(radius_squared);
         double residual = 0.0;
-        for (int k = trim; k <= last - trim; ++k) residual += std::pow((walked(k) - centre).norm() - radius, 2);
+        for (const Eigen::Vector2d& q : section_) residual += std::pow((q - centre).norm() - radius, 2);
         const double tolerance = config_.flatness_tolerance_m;
-        if (!(std::sqrt(residual / (last - 2 * trim + 1)) <= tolerance / 4.0)) return false;
+        if (!(std::sqrt(residual / static_cast<double>(section_.size())) <= tolerance / 4.0)) return false;
         // Each contact's ray, in the section: where it meets the circle (or, missing it by at most
         // the tolerance, passes nearest), the normal must lie within the friction cone of the
         // closing line, outward: -e1 at x1, e1 at x2.
@@ -495,7 +493,7 @@ private:
         bool past_crest = false;
         int last_u = w.c, last_v = w.r;
         for (int k = 1; k <= w.max_steps + 1; ++k) {
-            const int u = pixel_at(w.c, w.su * k), v = pixel_at(w.r, w.sv * k);
+            const int u = w.u_at(k), v = w.v_at(k);
             if (u < 1 || v < 1 || u + 1 >= cols_ || v + 1 >= rows_) return WalkEnd::border;
             const double z = depth_.at(v, u);
             if (!valid_depth(z)) return WalkEnd::hole;
@@ -597,9 +595,10 @@ private:
     const EdgeNormals normals_;
     std::optional<Eigen::Vector3d> support_normal_;
     double support_offset_ = 0.0;
-    std::vector<std::uint64_t> edge_bits_;  // bit r * cols + c: (r, c) is an edge pixel
-    SearchCounts* counts_;                  // where given, why each edge pixel gave no candidate
-    mutable bool quiet_ = false;            // rejections not counted (a first try of the pixel)
+    std::vector<std::uint64_t> edge_bits_;          // bit r * cols + c: (r, c) is an edge pixel
+    SearchCounts* counts_;                          // where given, why each edge pixel gave no candidate
+    mutable bool quiet_ = false;                    // rejections not counted (a first try of the pixel)
+    mutable std::vector<Eigen::Vector2d> section_;  // round_section's points, kept for the frame
     // Sets a flag for its lifetime (one run of the search is one thread's).
     struct QuietCounts {
         explicit QuietCounts(bool& flag) : flag_(flag) { flag_ = true; }

@@ -52,6 +52,9 @@ struct Walk {
     int max_steps = 0;
     double z1 = 0.0;
     double tolerance_m = 0.0;  //!< how far a depth may lie off the fitted line and still be on the surface
+    //! The pixel of step k (k = 0 is (r, c)).
+    int u_at(int k) const { return pixel_at(c, su * k); }
+    int v_at(int k) const { return pixel_at(r, sv * k); }
 };
 
 // Where a walk left the surface: step k at (u, v), the last pixel on it (last_u, last_v).

@@ -94,16 +94,24 @@ TEST(CurvedBodies, ALyingCylinderOfTheSmallestRadiusIsGraspedAcrossWhereItsEdges
     }
 }
 
+namespace {
+
 // A prism lying on its side with a ridge on top, faces 50 degrees from the table: as steep
 // beside its contour as a cylinder, but plane up to its edges, where a pad would bear on the
 // face at 50 degrees from the closing line, beyond the friction cone (26.6 degrees at 0.5).
-TEST(CurvedBodies, APlaneRoofIsNoCurvedBodyAndGetsNoGraspAcross) {
+// Its roof z = kTableM - h + |X| tan(50 deg), X = z x: solved for z.
+std::vector<float> plane_roof() {
     const double h = 0.02, half_width = h / std::tan(50.0 * M_PI / 180.0);
-    const auto cands = candidates_on(render([&](double x) {
-        // The roof z = kTableM - h + |X| tan(50 deg), X = z x: solved for z.
+    return render([&](double x) {
         const double z = (kTableM - h) / (1.0 - std::abs(x) * std::tan(50.0 * M_PI / 180.0));
         return std::abs(z * x) <= half_width ? z : 0.0;
-    }));
+    });
+}
+
+}  // namespace
+
+TEST(CurvedBodies, APlaneRoofIsNoCurvedBodyAndGetsNoGraspAcross) {
+    const auto cands = candidates_on(plane_roof());
     EXPECT_EQ(std::count_if(cands.begin(), cands.end(), closes_across), 0);
 }
 
@@ -160,8 +168,8 @@ std::vector<float> as_a_stereo_sensor_sees(const std::vector<float>& depth) {
 // section across the body is still a circle the contours' rays touch.
 TEST(CurvedBodies, ALyingCylinderAStereoSensorBlurredAtItsContoursIsStillGraspedAcross) {
     const double r = 0.03;
-    const auto cands =
-        candidates_on(as_a_stereo_sensor_sees(render([&](double x) { return lying_cylinder(x, 0.0, r); })));
+    const auto frame = as_a_stereo_sensor_sees(render([&](double x) { return lying_cylinder(x, 0.0, r); }));
+    const auto cands = candidates_on(frame);
     const double body_px = 2.0 * r * kCamera.fx / (kTableM - r);
     const auto across = std::count_if(cands.begin(), cands.end(), [&](const Candidate& c) {
         return closes_across(c) && std::abs(c.width_px - body_px) < 4.0;
@@ -170,16 +178,11 @@ TEST(CurvedBodies, ALyingCylinderAStereoSensorBlurredAtItsContoursIsStillGrasped
     // No minimum width (allowed: 0) leaves no bound on how soon a body must rise, and no overflow.
     Config no_minimum;
     no_minimum.min_width_m = 0.0;
-    const auto unbounded =
-        candidates_on(as_a_stereo_sensor_sees(render([&](double x) { return lying_cylinder(x, 0.0, r); })), no_minimum);
+    const auto unbounded = candidates_on(frame, no_minimum);
     EXPECT_GE(std::count_if(unbounded.begin(), unbounded.end(), closes_across), across);
 }
 
 TEST(CurvedBodies, APlaneRoofAStereoSensorBlurredIsStillNoCurvedBody) {
-    const double h = 0.02, half_width = h / std::tan(50.0 * M_PI / 180.0);
-    const auto cands = candidates_on(as_a_stereo_sensor_sees(render([&](double x) {
-        const double z = (kTableM - h) / (1.0 - std::abs(x) * std::tan(50.0 * M_PI / 180.0));
-        return std::abs(z * x) <= half_width ? z : 0.0;
-    })));
+    const auto cands = candidates_on(as_a_stereo_sensor_sees(plane_roof()));
     EXPECT_EQ(std::count_if(cands.begin(), cands.end(), closes_across), 0);
 }

@@ -189,12 +189,9 @@ def _recursive_pass(z, alpha, delta_m, reverse):
     """One pass of spatial_edge_preserving_filter along axis 1, all rows at once."""
     columns = range(z.shape[1] - 1, -1, -1) if reverse else range(z.shape[1])
     out = z.copy()
-    state = previous = None
-    for c in columns:
+    state = previous = z[:, columns[0]]  # the first column starts the state, unfiltered
+    for c in columns[1:]:
         raw = z[:, c]
-        if state is None:
-            state, previous = raw.copy(), raw.copy()
-            continue
         same_surface = (raw > 0) & (previous > 0) & (np.abs(raw - previous) < delta_m)
         state = np.where(same_surface, alpha * raw + (1.0 - alpha) * state, raw)
         out[:, c] = state
