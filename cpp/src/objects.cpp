@@ -215,6 +215,15 @@ bool ObjectRegions::touches_outside(int r, int c) const {
     return false;
 }
 
+// How far a container's floor may tilt from the frame's support. It rests on that support, so the
+// two are parallel but for the container's make and the fit's error: 0 degrees from above on the
+// simulated bins, 5-6 from the fixed camera 60 degrees off vertical, which sees a strip of the floor
+// beside the walls' feet. So 10 degrees, not max_surface_slope (45, how far a grasped top may
+// lean): with that, at 320 x 240 the ARC bin's surround, 27 degrees off its floor, was taken for the
+// floor of a container made of the bin's walls and surround, whose inner faces then passed for
+// objects and were grasped (at 640 x 480 the fit had found a wall, by the luck of its samples).
+constexpr double kFloorTiltRad = 10.0 * M_PI / 180.0;
+
 // The region's floor (see the class comment), or none.
 std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     // Its grid samples (the frame's support's grid) and their 3-D bounding box.
@@ -240,7 +249,7 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     if (samples_.size() < 3 || !((hi - lo).norm() > config_->max_object_size_m)) return std::nullopt;
     const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0);
     const auto normal = floor.normal(*camera_);
-    if (!normal || std::abs(normal->dot(*support_normal_)) < std::cos(config_->max_surface_slope)) return std::nullopt;
+    if (!normal || std::abs(normal->dot(*support_normal_)) < std::cos(kFloorTiltRad)) return std::nullopt;
     // Enclosed: at most half of the region's border with the outside is floor. Each pixel's answer
     // is kept, in for_each_pixel's order, for mark_walls.
     long long border = 0, floor_border = 0;

@@ -40,22 +40,33 @@ constexpr double kTableM = 0.6;
 // above the table (4 fit tolerances: see the README on a floor only 2 above), walls 9 cm high and 8 px thick around an
 // inside of 300 x 200 px (36 x 24 cm, 0.45 m across with the walls: a fixture), and three 40 px boxes, 4 cm high, on
 // its floor, clear of the walls and of each other.
+// Or with its floor `floor_m` above the table at its middle column and tilted by `tilt_rad` about
+// the image's v axis (a plane: inverse depth affine in u), the boxes' tops following it.
 struct BinOnTable {
     static constexpr double kFloorM = 0.02;
     static constexpr int kU0 = 30, kV0 = 30, kInnerU = 300, kInnerV = 200, kWallPx = 8;
+    static constexpr double kFx = 500.0;
+    double floor_m = kFloorM, tilt_rad = 0.0;
     std::vector<Box> boxes{Box{100, 90, 40, 40}, Box{220, 110, 40, 40}, Box{170, 190, 40, 40}};
     Frame frame{280, 380, [this](int u, int v) { return depth(u, v); }};
 
+    BinOnTable() = default;
+    BinOnTable(double floor_above_m, double tilt) : floor_m(floor_above_m), tilt_rad(tilt) {}
+
+    double floor_depth(int u) const {
+        const double z0 = kTableM - floor_m, middle = kU0 + kWallPx + kInnerU / 2.0;
+        return 1.0 / (1.0 / z0 + std::tan(tilt_rad) / (kFx * z0) * (u - middle));
+    }
     double depth(int u, int v) const {
         const int ui = u - kU0 - kWallPx, vi = v - kV0 - kWallPx;
         if (!inside(u, v, kU0, kV0, kU0 + kInnerU + 2 * kWallPx, kV0 + kInnerV + 2 * kWallPx)) return kTableM;
         if (!inside(ui, vi, 0, 0, kInnerU, kInnerV)) return kTableM - 0.09;  // the rims
         for (const Box& b : boxes)
-            if (Scene::inside(b, u, v)) return kTableM - kFloorM - b.height_m;
-        return kTableM - kFloorM;
+            if (Scene::inside(b, u, v)) return floor_depth(u) - b.height_m;
+        return floor_depth(u);
     }
     bool on_wall(int u, int v) const { return depth(u, v) < kTableM - 0.085; }
-    Camera camera() const { return Camera{500.0, 500.0, (frame.cols - 1) / 2.0, (frame.rows - 1) / 2.0}; }
+    Camera camera() const { return Camera{kFx, kFx, (frame.cols - 1) / 2.0, (frame.rows - 1) / 2.0}; }
 };
 
 int box_at(const std::vector<Box>& boxes, double u, double v) {
@@ -153,6 +164,41 @@ TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
     }
     EXPECT_NE(box_region[0], box_region[1]);
     EXPECT_NE(box_region[1], box_region[2]);
+}
+
+// A container rests on the table, so its floor lies parallel to it but for a few degrees. A plane
+// tilted further inside walls (here 15 degrees) is no floor: the region stays whole, its boxes
+// with its walls, a fixture by its size. At 5 degrees it is still split. (Objects up to 30 cm
+// here: the raised floor makes the bin smaller in 3-D than the default 40 cm, and a region no larger
+// than an object is never a container.)
+TEST(ObjectRegions, TakeNoPlaneTiltedFromTheTableForAContainersFloor) {
+    Config config;
+    config.max_object_size_m = 0.3;
+    const RgbView no_rgb;
+    for (const double degrees : {5.0, 15.0}) {
+        const BinOnTable bin(0.06, degrees * M_PI / 180.0);
+        const DepthView depth = bin.frame.view();
+        const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+        ASSERT_TRUE(table.found);
+        ASSERT_NEAR(table.depth_at(5, 5), kTableM, 1e-6);
+        ObjectRegions objects;
+        objects.reset(depth, no_rgb, config, table, bin.camera());
+        const Box& b = bin.boxes[0];
+        const int box = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
+        const int wall = objects.at(BinOnTable::kV0 + 2, BinOnTable::kU0 + 100);
+        ASSERT_GT(box, 0) << degrees;
+        ASSERT_GT(wall, 0) << degrees;
+        EXPECT_TRUE(objects.fixture(wall) || objects.larger_than_an_object(wall, kTableM)) << degrees;
+        if (degrees < 10.0) {
+            EXPECT_NE(box, wall);
+            EXPECT_FALSE(objects.fixture(box));
+            EXPECT_FALSE(objects.larger_than_an_object(box, kTableM));
+        } else {
+            EXPECT_EQ(box, wall);
+        }
+        // The floor is off the objects (the container's) or on the one region (no container).
+        EXPECT_EQ(objects.at(BinOnTable::kV0 + 60, BinOnTable::kU0 + 30) == 0, degrees < 10.0) << degrees;
+    }
 }
 
 TEST(FindGrasp, GraspsEveryBoxInABinAndNoWall) {
