@@ -43,6 +43,23 @@ def load(name):
     return depth, rgb, camera, mask
 
 
+def resampled(depth, mask, camera, scale):
+    """The frame as a camera of `scale` times the resolution would give it: nearest-neighbour (a
+    sensor's pixels are readings, never blends of two), the intrinsics scaled about pixel corners."""
+    import cv2
+
+    rows, cols = depth.shape
+    size = (round(cols * scale), round(rows * scale))
+    sx, sy = size[0] / cols, size[1] / rows
+    depth = cv2.resize(depth, size, interpolation=cv2.INTER_NEAREST)
+    if mask is not None:
+        mask = cv2.resize(mask.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+    camera = gf.Camera(
+        fx=camera.fx * sx, fy=camera.fy * sy, cx=(camera.cx + 0.5) * sx - 0.5, cy=(camera.cy + 0.5) * sy - 0.5
+    )
+    return depth, mask, camera
+
+
 def centre_on_mask(grasp, mask):
     u, v = (int(round(x)) for x in grasp.center)
     return bool(mask[v, u])
@@ -100,6 +117,37 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
     assert grasps, "no grasp"
     on = sum(centre_on_mask(g, mask) for g in grasps)
     assert on >= 0.95 * len(grasps), f"{on} of {len(grasps)} on the object"
+
+
+# No rule is in pixels of one camera: the same frames at 0.75 and 2 times their resolution (480 x
+# 360 and 1280 x 960) still put every grasp that comes on an object. (At 0.5 times, 320 x 240, the
+# second ARC bin's grasps lie on its walls: the README, "Other resolutions".)
+@pytest.mark.parametrize("scale", [0.75, 2.0])
+def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
+    grasps_on, grasps_all = 0, 0
+    for name in TABLETOP + BIN:
+        depth, _, camera, mask = load(name)
+        depth, mask, camera = resampled(depth, mask, camera, scale)
+        grasps = gf.find_grasp(depth, None, camera=camera)
+        grasps_on += sum(centre_on_mask(g, mask) for g in grasps)
+        grasps_all += len(grasps)
+    assert grasps_all >= 2 * len(TABLETOP)
+    assert grasps_on >= 0.95 * grasps_all, f"{grasps_on} of {grasps_all} on the objects"
+
+
+# The second ARC view's bin, empty: its walls and the surround they stand in are one region larger
+# than an object, a fixture, at any resolution. At 320 x 240 the surround once passed for a
+# container's floor (it lies 27 degrees off the bin's floor), and the walls' inner faces for objects
+# in it, grasped (objects.cpp, kFloorTiltRad).
+@pytest.mark.parametrize("scale", [0.5, 1.0, 2.0])
+def test_an_empty_real_bin_gets_no_grasp(scale):
+    base = FRAMES / "arc-parallel-jaw"
+    depth = np.asarray(Image.open(base / "background-1.depth.png")).astype(np.float32) * np.float32(ARC_DEPTH_SCALE)
+    k = np.loadtxt(base / "camera-1.intrinsics.txt")
+    camera = gf.Camera(fx=k[0, 0], fy=k[1, 1], cx=k[0, 2], cy=k[1, 2])
+    depth, _, camera = resampled(depth, None, camera, scale)
+    grasps, why = gf.find_grasp_explained(depth, None, camera=camera)
+    assert grasps == [], str(why)
 
 
 # A RealSense blurs the last pixels before an occluding contour, so the chords there run along the
