@@ -586,6 +586,11 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readonly("height", &Camera::height, "image rows, 0 when not known")
         .def("backproject", &Camera::backproject, "u"_a, "v"_a, "z"_a,
              "The camera-frame point at pixel (u, v), depth z.")
+        .def(
+            "resized", [](const Camera& c, int width, int height) { return resized(c, width, height); }, "width"_a,
+            "height"_a,
+            "The intrinsics for this camera's image resampled to width x height (cv2.resize, a decimation filter): "
+            "focal lengths and principal point scaled about pixel corners. Needs the camera's own width and height.")
         .def_static(
             "from_matrix",
             [](const py::object& K, int width, int height) {

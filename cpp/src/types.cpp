@@ -78,6 +78,21 @@ void validate(const Camera& camera) {
     }
 }
 
+Camera resized(const Camera& camera, int width, int height) {
+    validate(camera);
+    if (camera.width == 0) {
+        throw std::invalid_argument(
+            "camera: resized needs the image size its intrinsics belong to; give the camera width and height");
+    }
+    if (width <= 0 || height <= 0) {
+        throw std::invalid_argument("resized: width and height must be positive, got " + std::to_string(width) + " x " +
+                                    std::to_string(height));
+    }
+    const double sx = static_cast<double>(width) / camera.width, sy = static_cast<double>(height) / camera.height;
+    return Camera{camera.fx * sx, camera.fy * sy, (camera.cx + 0.5) * sx - 0.5, (camera.cy + 0.5) * sy - 0.5,
+                  width,          height};
+}
+
 void validate(const Config& c) {
     require(positive(c.edge_threshold), "edge_threshold", "positive and finite (metres per pixel)", c.edge_threshold);
     require(positive(c.antipodal_tolerance) && c.antipodal_tolerance <= M_PI / 2, "antipodal_tolerance",

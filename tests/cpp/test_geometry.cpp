@@ -7,6 +7,9 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace graspfind {
@@ -42,6 +45,43 @@ PlaneImage frontal() {
 }
 PlaneImage tilted() {
     return PlaneImage(Eigen::Vector3d(0.3, -0.2, 1.0), 0.7);  // farther to the left and to the bottom
+}
+
+// A pixel's centre at u lies at (u + 0.5) s - 0.5 in an image resampled by s, and the two pixels
+// see the same ray: halved, a RealSense's 424 x 240 stream from 848 x 480; doubled; 640 -> 424 x 240,
+// which scales the axes apart.
+TEST(Resized, TheSamePointOfTheImageSeesTheSameRay) {
+    const Camera camera{615.0, 616.0, 318.2, 241.7, 640, 480};
+    for (const auto& [width, height] : {std::pair{320, 240}, std::pair{1280, 960}, std::pair{424, 240}}) {
+        const Camera c = resized(camera, width, height);
+        EXPECT_EQ(c.width, width);
+        EXPECT_EQ(c.height, height);
+        const double sx = width / 640.0, sy = height / 480.0;
+        for (const auto& [u, v] : {std::pair{0.0, 0.0}, std::pair{639.0, 479.0}, std::pair{100.0, 300.0}}) {
+            const Eigen::Vector3d before = camera.backproject(u, v, 1.0);
+            const Eigen::Vector3d after = c.backproject((u + 0.5) * sx - 0.5, (v + 0.5) * sy - 0.5, 1.0);
+            EXPECT_NEAR((before - after).norm(), 0.0, 1e-12) << width << " x " << height << " at " << u << ", " << v;
+        }
+        // The image's outer corners map to its outer corners.
+        EXPECT_NEAR(c.backproject(-0.5, -0.5, 1.0).x(), camera.backproject(-0.5, -0.5, 1.0).x(), 1e-12);
+        EXPECT_NEAR(c.backproject(width - 0.5, 0.0, 1.0).x(), camera.backproject(639.5, 0.0, 1.0).x(), 1e-12);
+    }
+}
+
+TEST(Resized, NamesAnUnknownSizeAndABadOne) {
+    const auto message = [](const Camera& c, int w, int h) {
+        try {
+            resized(c, w, h);
+        } catch (const std::invalid_argument& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(message(kCamera, 80, 60).find("camera width and height"), std::string::npos);
+    const Camera sized{500.0, 520.0, 79.5, 59.5, kCols, kRows};
+    EXPECT_NE(message(sized, 0, 60).find("resized: width and height must be positive, got 0 x 60"), std::string::npos);
+    EXPECT_NE(message(sized, 80, -1).find("got 80 x -1"), std::string::npos);
+    EXPECT_NE(message(Camera{-1.0, 520.0, 79.5, 59.5, kCols, kRows}, 80, 60).find("fx"), std::string::npos);
 }
 
 TEST(PointAt, BackprojectsThePixelAtItsDepth) {

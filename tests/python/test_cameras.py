@@ -222,3 +222,22 @@ def test_cli_bad_camera_info_is_one_line_naming_the_field(cli_files):
     assert result.returncode == 2
     (line,) = result.stderr.splitlines()
     assert f"{tmp / 'camera.json'}: camera: K must be 3x3" in line, line
+
+
+def test_resized_scales_the_intrinsics_about_pixel_corners():
+    # A RealSense's 424 x 240 stream against its 848 x 480 one: half the focal length, and the
+    # principal point's pixel centre moved by the half pixel the corners convention implies.
+    camera = gf.Camera(fx=600.0, fy=601.0, cx=424.3, cy=238.9, width=848, height=480)
+    half = camera.resized(424, 240)
+    assert fields(half) == (300.0, 300.5, (424.3 + 0.5) / 2 - 0.5, (238.9 + 0.5) / 2 - 0.5, 424, 240)
+    # The same ray through the same point of the image.
+    u, v = 700.0, 100.0
+    same_point = half.backproject((u + 0.5) / 2 - 0.5, (v + 0.5) / 2 - 0.5, 1.0)
+    np.testing.assert_allclose(camera.backproject(u, v, 1.0), same_point)
+
+
+def test_resized_names_what_it_needs():
+    with pytest.raises(ValueError, match="give the camera width and height"):
+        gf.Camera(fx=600.0, fy=600.0, cx=320.0, cy=240.0).resized(320, 240)
+    with pytest.raises(ValueError, match="resized: width and height must be positive, got 0 x 240"):
+        gf.Camera(fx=600.0, fy=600.0, cx=320.0, cy=240.0, width=640, height=480).resized(0, 240)

@@ -45,19 +45,16 @@ def load(name):
 
 def resampled(depth, mask, camera, scale):
     """The frame as a camera of `scale` times the resolution would give it: nearest-neighbour (a
-    sensor's pixels are readings, never blends of two), the intrinsics scaled about pixel corners."""
+    sensor's pixels are readings, never blends of two), the intrinsics by Camera.resized."""
     import cv2
 
     rows, cols = depth.shape
     size = (round(cols * scale), round(rows * scale))
-    sx, sy = size[0] / cols, size[1] / rows
     depth = cv2.resize(depth, size, interpolation=cv2.INTER_NEAREST)
     if mask is not None:
         mask = cv2.resize(mask.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
-    camera = gf.Camera(
-        fx=camera.fx * sx, fy=camera.fy * sy, cx=(camera.cx + 0.5) * sx - 0.5, cy=(camera.cy + 0.5) * sy - 0.5
-    )
-    return depth, mask, camera
+    sized = gf.Camera(camera.fx, camera.fy, camera.cx, camera.cy, width=cols, height=rows)
+    return depth, mask, sized.resized(*size)
 
 
 def centre_on_mask(grasp, mask):

@@ -88,6 +88,13 @@ struct Camera {
 };
 void validate(const Camera& camera);  // throws std::invalid_argument naming the field
 
+// The intrinsics of the same camera's image resampled to width x height (cv::resize, a sensor's
+// decimation filter, a stream at another resolution): the focal lengths scale with the image, and
+// the principal point with it about pixel corners, not centres (pixel u's centre is at
+// (u + 0.5) s - 0.5 in the new image). Needs the size the intrinsics belong to (camera.width and
+// height): std::invalid_argument naming what is missing or not positive.
+Camera resized(const Camera& camera, int width, int height);
+
 // A hue interval in degrees [0, 360); lo > hi wraps through 0 (red).
 struct HueRange {
     double lo_deg = 0.0;
