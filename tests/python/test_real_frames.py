@@ -117,8 +117,9 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
 
 
 # No rule is in pixels of one camera: the same frames at 0.75 and 2 times their resolution (480 x
-# 360 and 1280 x 960) still put every grasp that comes on an object. (At 0.5 times, 320 x 240, the
-# second ARC bin's grasps lie on its walls: the README, "Other resolutions".)
+# 360 and 1280 x 960) still put 95% of their grasps on an object (all of them, measured). At 0.5
+# times, 320 x 240, they do not: the second ARC bin's grasps lie on its walls (README, "Other
+# resolutions").
 @pytest.mark.parametrize("scale", [0.75, 2.0])
 def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
     grasps_on, grasps_all = 0, 0
