@@ -186,10 +186,11 @@ TEST(ObjectRegions, TakeNoPlaneTiltedFromTheTableForAContainersFloor) {
         const Box& b = bin.boxes[0];
         const int box = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
         const int wall = objects.at(BinOnTable::kV0 + 2, BinOnTable::kU0 + 100);
+        const bool a_floor = degrees < 10.0;  // within objects.cpp's kFloorTiltRad
         ASSERT_GT(box, 0) << degrees;
         ASSERT_GT(wall, 0) << degrees;
         EXPECT_TRUE(objects.fixture(wall) || objects.larger_than_an_object(wall, kTableM)) << degrees;
-        if (degrees < 10.0) {
+        if (a_floor) {
             EXPECT_NE(box, wall);
             EXPECT_FALSE(objects.fixture(box));
             EXPECT_FALSE(objects.larger_than_an_object(box, kTableM));
@@ -197,7 +198,7 @@ TEST(ObjectRegions, TakeNoPlaneTiltedFromTheTableForAContainersFloor) {
             EXPECT_EQ(box, wall);
         }
         // The floor is off the objects (the container's) or on the one region (no container).
-        EXPECT_EQ(objects.at(BinOnTable::kV0 + 60, BinOnTable::kU0 + 30) == 0, degrees < 10.0) << degrees;
+        EXPECT_EQ(objects.at(BinOnTable::kV0 + 60, BinOnTable::kU0 + 30) == 0, a_floor) << degrees;
     }
 }
 

@@ -26,20 +26,27 @@ BIN = ["arc-parallel-jaw/input-0", "arc-parallel-jaw/input-1", "arc-suction/test
 ARC_DEPTH_SCALE = 1e-4  # the SR300 frames' 16-bit PNGs are in 0.1 mm
 
 
+def camera_of(k):
+    return gf.Camera(fx=k[0, 0], fy=k[1, 1], cx=k[0, 2], cy=k[1, 2])
+
+
+def arc_depth_and_camera(folder, stem):
+    """An ARC frame's depth (metres float32, 0 for no reading) and its camera."""
+    base = FRAMES / folder
+    depth = np.asarray(Image.open(base / f"{stem}.depth.png")).astype(np.float32) * np.float32(ARC_DEPTH_SCALE)
+    camera_file = "test-camera-intrinsics.txt" if folder == "arc-suction" else f"camera-{stem[-1]}.intrinsics.txt"
+    return depth, camera_of(np.loadtxt(base / camera_file))
+
+
 def load(name):
     """(depth metres float32 with 0 or NaN for no reading, rgb, camera, object mask)."""
     if name in TABLETOP:
         f = np.load(FRAMES / "6dof-graspnet" / f"{name}.npz")
-        depth, rgb, k, mask = f["depth"], f["rgb"], f["K"], f["object_mask"] > 0
-    else:
-        folder, stem = name.split("/")
-        base = FRAMES / folder
-        depth = np.asarray(Image.open(base / f"{stem}.depth.png")).astype(np.float32) * np.float32(ARC_DEPTH_SCALE)
-        rgb = np.asarray(Image.open(base / f"{stem}.color.png").convert("RGB"))
-        mask = np.asarray(Image.open(base / f"{stem}.mask.png")) > 0
-        camera_file = "test-camera-intrinsics.txt" if folder == "arc-suction" else f"camera-{stem[-1]}.intrinsics.txt"
-        k = np.loadtxt(base / camera_file)
-    camera = gf.Camera(fx=k[0, 0], fy=k[1, 1], cx=k[0, 2], cy=k[1, 2])
+        return f["depth"], f["rgb"], camera_of(f["K"]), f["object_mask"] > 0
+    folder, stem = name.split("/")
+    depth, camera = arc_depth_and_camera(folder, stem)
+    rgb = np.asarray(Image.open(FRAMES / folder / f"{stem}.color.png").convert("RGB"))
+    mask = np.asarray(Image.open(FRAMES / folder / f"{stem}.mask.png")) > 0
     return depth, rgb, camera, mask
 
 
@@ -139,10 +146,7 @@ def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
 # in it, grasped (objects.cpp, kFloorTiltRad).
 @pytest.mark.parametrize("scale", [0.5, 1.0, 2.0])
 def test_an_empty_real_bin_gets_no_grasp(scale):
-    base = FRAMES / "arc-parallel-jaw"
-    depth = np.asarray(Image.open(base / "background-1.depth.png")).astype(np.float32) * np.float32(ARC_DEPTH_SCALE)
-    k = np.loadtxt(base / "camera-1.intrinsics.txt")
-    camera = gf.Camera(fx=k[0, 0], fy=k[1, 1], cx=k[0, 2], cy=k[1, 2])
+    depth, camera = arc_depth_and_camera("arc-parallel-jaw", "background-1")
     depth, _, camera = resampled(depth, None, camera, scale)
     grasps, why = gf.find_grasp_explained(depth, None, camera=camera)
     assert grasps == [], str(why)
