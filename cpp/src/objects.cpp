@@ -247,9 +247,14 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
         }
     }
     if (samples_.size() < 3 || !((hi - lo).norm() > config_->max_object_size_m)) return std::nullopt;
-    const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0);
-    const auto normal = floor.normal(*camera_);
-    if (!normal || std::abs(normal->dot(*support_normal_)) < std::cos(kFloorTiltRad)) return std::nullopt;
+    // Only a plane parallel to the frame's support may be the floor: seen from the side, the near
+    // wall's outer face holds more of the samples than the floor behind it, and would win.
+    const auto parallel = [&](const SupportPlane& p) {
+        const auto normal = p.normal(*camera_);
+        return normal && std::abs(normal->dot(*support_normal_)) >= std::cos(kFloorTiltRad);
+    };
+    const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0, parallel);
+    if (!parallel(floor)) return std::nullopt;  // not found, or its refit on all its inliers tilted
     // Enclosed: at most half of the region's border with the outside is floor. Each pixel's answer
     // is kept, in for_each_pixel's order, for mark_walls.
     long long border = 0, floor_border = 0;

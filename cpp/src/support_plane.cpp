@@ -137,9 +137,13 @@ int support_grid_step(int rows, int cols) {
     return std::max(1, static_cast<int>(std::sqrt(static_cast<double>(rows) * cols / 1500.0)));
 }
 
-SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step, double tolerance_m) {
+SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step, double tolerance_m,
+                               const std::function<bool(const SupportPlane&)>& admits) {
     SupportPlane plane;
     if (samples.size() < 3) return plane;
+    const auto admitted = [&](const Eigen::Vector3d& p) {
+        return !admits || admits(SupportPlane{p[0], p[1], p[2], true});
+    };
 
     const SampleGrid grid(samples, step);
     std::mt19937 rng(20261214u);    // fixed: the same frame always gives the same plane
@@ -175,10 +179,10 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
         }
         if (!p) continue;
         Tally t = tally(*p, samples, tolerance_m, best_tally.on);
-        if (t.on <= best_tally.on || !t.may_support()) continue;
+        if (t.on <= best_tally.on || !t.may_support() || !admitted(*p)) continue;
         // A better support: its least-squares refit on its own inliers, where that is better still.
         const Eigen::Vector3d q = refitted_quickly(*p, samples, tolerance_m);
-        if (const Tally tq = tally(q, samples, tolerance_m, t.on); tq.on > t.on && tq.may_support()) {
+        if (const Tally tq = tally(q, samples, tolerance_m, t.on); tq.on > t.on && tq.may_support() && admitted(q)) {
             p = q;
             t = tq;
         }

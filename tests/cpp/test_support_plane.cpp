@@ -337,33 +337,34 @@ TEST(ObjectRegions, SplitAContainerOnItsFloorPlanSoAnObjectLeaningOnAWallIsNoWal
     }
 }
 
-// The same bin from the side, 35 degrees off vertical (world frame: z up, the table's top at 0):
-// the camera sees the near wall's outer face and its rim. The foot of that face, where it meets
-// the table, is level with the bin's floor (not in front of it), so the wall's part in front of
-// the floor touches the outside nowhere on that side; the outline there is the foot. Without it
-// the face and the rim stood 10-12 cm from the outline on the floor plan and passed for an
-// object (simulated bins at fixed35: 3-5 of 12 grasps across that rim). Here every pixel of the
-// near wall is a fixture or off the objects, and every grasp lies on the box in the middle.
-TEST(ObjectRegions, SplitAContainerSeenFromTheSideKeepsItsNearWallAWall) {
-    constexpr double kWall = 0.01, kFloorTop = 0.02, kRim = 0.09;
+namespace {
+
+// A bin from the side, `tilt_deg` off vertical (world frame: z up, the table's top at 0), its
+// floor's top `floor_top` over the table, its outside 2 x by 2 y: the camera sees the near wall's
+// outer face and its rim.
+// Every pixel of the near wall must be a fixture or off the objects, and every grasp must lie on
+// the box in the middle.
+void expect_the_near_wall_a_fixture_and_the_grasps_on_the_box(double tilt_deg, double floor_top, double x, double y) {
+    SCOPED_TRACE(tilt_deg);
+    constexpr double kWall = 0.01, kRim = 0.09;
     const std::vector<CameraBox> world{
         {{-1.0, -1.0, -0.1}, {1.0, 1.0, 0.0}},  // the table
-        {{-0.18, -0.12, 0.0}, {0.18, 0.12, kFloorTop}},
-        {{-0.18, -0.12, 0.0}, {-0.18 + kWall, 0.12, kRim}},  // the near wall (the camera is at -x)
-        {{0.18 - kWall, -0.12, 0.0}, {0.18, 0.12, kRim}},
-        {{-0.18, -0.12, 0.0}, {0.18, -0.12 + kWall, kRim}},
-        {{-0.18, 0.12 - kWall, 0.0}, {0.18, 0.12, kRim}},
-        {{-0.03, -0.03, kFloorTop}, {0.03, 0.03, kFloorTop + 0.04}},  // a box, 6 cm, in the middle
+        {{-x, -y, 0.0}, {x, y, floor_top}},
+        {{-x, -y, 0.0}, {-x + kWall, y, kRim}},  // the near wall (the camera is at -x)
+        {{x - kWall, -y, 0.0}, {x, y, kRim}},
+        {{-x, -y, 0.0}, {x, -y + kWall, kRim}},
+        {{-x, y - kWall, 0.0}, {x, y, kRim}},
+        {{-0.03, -0.03, floor_top}, {0.03, 0.03, floor_top + 0.04}},  // a box, 6 cm, in the middle
     };
-    // The camera 0.75 m from the bin's centre, 35 degrees off vertical towards -x, looking at it:
+    // The camera 0.75 m from the bin's centre, tilt_deg off vertical towards -x, looking at it:
     // its z ahead, its x along world y, its y down the image.
-    const double tilt = 35.0 * M_PI / 180.0;
+    const double tilt = tilt_deg * M_PI / 180.0;
     const Eigen::Vector3d ahead(std::sin(tilt), 0.0, -std::cos(tilt)), right(0.0, -1.0, 0.0);
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear().col(0) = right;
     pose.linear().col(1) = ahead.cross(right);
     pose.linear().col(2) = ahead;
-    pose.translation() = Eigen::Vector3d(0.0, 0.0, kFloorTop) - 0.75 * ahead;
+    pose.translation() = Eigen::Vector3d(0.0, 0.0, floor_top) - 0.75 * ahead;
     const Camera camera{500.0, 500.0, 319.5, 239.5};
     const Frame frame(480, 640, [&](int u, int v) { return cast(world, camera, u, v, pose); });
     const Config config;
@@ -398,6 +399,26 @@ TEST(ObjectRegions, SplitAContainerSeenFromTheSideKeepsItsNearWallAWall) {
         EXPECT_TRUE(std::abs(at.x()) < 0.035 && std::abs(at.y()) < 0.035)
             << "a grasp off the box at " << at.transpose();
     }
+}
+
+}  // namespace
+
+// From 35 degrees, the foot of the near wall's outer face, where it meets the table, is level with
+// the bin's floor (not in front of it), so the wall's part in front of the floor touches the
+// outside nowhere on that side; the outline there is the foot. Without it the face and the rim
+// stood 10-12 cm from the outline on the floor plan and passed for an object (simulated bins at
+// fixed35: 3-5 of 12 grasps across that rim).
+TEST(ObjectRegions, SplitAContainerSeenFromTheSideKeepsItsNearWallAWall) {
+    expect_the_near_wall_a_fixture_and_the_grasps_on_the_box(35.0, 0.02, 0.18, 0.12);
+}
+
+// From 60 degrees off vertical, a bin of the simulated bins' shape (24 x 32 cm inside, seen along
+// the 24, its floor 1 cm thick): the near wall's outer face holds more of the region's samples than
+// the floor, which shows only beyond the box. Only a plane parallel to the table may be the floor;
+// when the fit took the best plane of any tilt, it found the wall, and the near wall's pixels passed
+// for an object.
+TEST(ObjectRegions, SplitAContainerSeenFromALowCameraByAFloorParallelToTheTable) {
+    expect_the_near_wall_a_fixture_and_the_grasps_on_the_box(60.0, 0.01, 0.13, 0.17);
 }
 
 // A slab larger than an object, with a box on it: its top is parallel to the table and holds the

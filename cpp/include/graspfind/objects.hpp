@@ -84,9 +84,10 @@ private:
 // A container (split_container): with a camera and the foreground test, a region larger than
 // max_object_size_m across (in 3-D) that holds its own support is split by it. Objects in a bin
 // rest on its floor, not on the table: the bin, its walls and its objects form one region in
-// front of the table. Its support (fit_support_plane's rule on the region's grid samples) is taken
-// as its floor when it lies parallel to the frame's support (within 10 degrees) and the
-// region encloses it: at most half of the region's border with the outside (valid pixels off
+// front of the table. Its floor is the support that fit_support_plane's rule finds among the
+// region's grid samples, of the planes parallel to the frame's support (within 10 degrees; seen
+// from the side, a near wall's outer face holds more samples than the floor), where the region
+// encloses it: at most half of the region's border with the outside (valid pixels off
 // the mask) is floor. A slab's top, or a sagging floor that bulges in front of the plane fitted to
 // it, runs out to that border; a bin's floor ends at its walls. The floor's pixels are then off
 // the objects, and what stands in front of it splits into pieces: those on the region's border

@@ -3,6 +3,7 @@
 
 #include "graspfind/types.hpp"
 
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -56,7 +57,12 @@ int support_grid_step(int rows, int cols);
 // squares on its inliers and kept if that holds more (LO-RANSAC); the result is least squares on
 // the best plane's inliers. `samples` lie on the grid of pixels (step / 2 + i step, step / 2 +
 // j step). found = false with fewer than 3 samples, or when no plane may be the support.
-SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step, double tolerance_m);
+//
+// `admits`, where given, narrows the planes that may be the support to those it admits (a draw it
+// does not admit is skipped, as one that breaks the rule is): a container's floor lies parallel to
+// the frame's support, and from the side its near wall's outer face holds more samples.
+SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step, double tolerance_m,
+                               const std::function<bool(const SupportPlane&)>& admits = {});
 
 // The same over a grid of ~1500 valid pixels of the image (support_grid_step apart).
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m);
