@@ -204,7 +204,8 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
     return plane;
 }
 
-SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
+SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m,
+                               const std::function<bool(const SupportPlane&)>& admits) {
     const int step = support_grid_step(depth.rows, depth.cols);
     std::vector<PlaneSample> samples;
     samples.reserve(static_cast<std::size_t>((depth.rows / step + 1) * (depth.cols / step + 1)));
@@ -217,7 +218,7 @@ SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m) {
             }
         }
     }
-    return fit_support_plane(samples, step, tolerance_m);
+    return fit_support_plane(samples, step, tolerance_m, admits);
 }
 
 }  // namespace graspfind

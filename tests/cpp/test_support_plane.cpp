@@ -134,21 +134,13 @@ TEST(FitSupportPlane, TakesOnlyAPlaneItAdmitsForTheSupport) {
     constexpr int kRows = 200, kCols = 300, kFloorFrom = 210;
     const Frame frame(kRows, kCols,
                       [](int u, int) { return u < kFloorFrom ? 1.0 / (1.0 / 0.6 + 0.02 * (kFloorFrom - u)) : 0.6; });
-    const int step = support_grid_step(kRows, kCols);
-    std::vector<PlaneSample> samples;
-    for (int v = step / 2; v < kRows; v += step) {
-        for (int u = step / 2; u < kCols; u += step) {
-            const double z = frame.depth[static_cast<std::size_t>(v * kCols + u)];
-            samples.push_back({static_cast<double>(u), static_cast<double>(v), 1.0 / z, z});
-        }
-    }
     const Camera camera{500.0, 500.0, (kCols - 1) / 2.0, (kRows - 1) / 2.0};
     const Eigen::Vector3d frontal(0.0, 0.0, 1.0);
     const auto tilt_of = [&](const SupportPlane& p) { return std::acos(std::abs(p.normal(camera)->dot(frontal))); };
-    const SupportPlane any = fit_support_plane(samples, step, 0.005);
+    const SupportPlane any = fit_support_plane(frame.view(), 0.005);
     ASSERT_TRUE(any.found);
     EXPECT_GT(tilt_of(any), 30.0 * M_PI / 180.0);  // the wall
-    const SupportPlane floor = fit_support_plane(samples, step, 0.005, [&](const SupportPlane& p) {
+    const SupportPlane floor = fit_support_plane(frame.view(), 0.005, [&](const SupportPlane& p) {
         return p.normal(camera) && tilt_of(p) <= 10.0 * M_PI / 180.0;
     });
     ASSERT_TRUE(floor.found);

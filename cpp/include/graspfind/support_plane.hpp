@@ -65,6 +65,7 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
                                const std::function<bool(const SupportPlane&)>& admits = {});
 
 // The same over a grid of ~1500 valid pixels of the image (support_grid_step apart).
-SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m);
+SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m,
+                               const std::function<bool(const SupportPlane&)>& admits = {});
 
 }  // namespace graspfind
