@@ -361,9 +361,8 @@ namespace {
 
 // A bin from the side, `tilt_deg` off vertical (world frame: z up, the table's top at 0), its
 // floor's top `floor_top` over the table, its outside 2 x by 2 y: the camera sees the near wall's
-// outer face and its rim.
-// Every pixel of the near wall must be a fixture or off the objects, and every grasp must lie on
-// the box in the middle.
+// outer face and its rim. Every pixel of the near wall must be a fixture or off the objects, and
+// every grasp must lie on the box in the middle.
 void expect_the_near_wall_a_fixture_and_the_grasps_on_the_box(double tilt_deg, double floor_top, double x, double y) {
     SCOPED_TRACE(tilt_deg);
     constexpr double kWall = 0.01, kRim = 0.09;
