@@ -767,7 +767,10 @@ PYBIND11_MODULE(graspfind_cpp, m) {
         .def_readonly("radius_px", &Similarity::radius_px)
         .def_readonly("angle_tolerance", &Similarity::angle_tolerance)
         .def_readonly("width_tolerance_px", &Similarity::width_tolerance_px)
-        .def_readonly("range_weight", &Similarity::range_weight);
+        .def_readonly("range_weight", &Similarity::range_weight)
+        .def_readonly("alternate_radius_px", &Similarity::alternate_radius_px,
+                      "alternates listed where too few grasps are apart lie farther than this from every grasp "
+                      "listed (a finger pad's width)");
 
     py::class_<Grasp, Candidate> grasp(
         m, "Grasp",

@@ -32,6 +32,7 @@ Similarity similarity_for(const std::vector<Candidate>& candidates, const std::o
     s.range_weight = config.range_weight;
     s.radius_px = config.similarity_radius_px;
     s.width_tolerance_px = config.similarity_width_tolerance_px;
+    s.alternate_radius_px = config.finger_pad_width_px;
     if (camera && !candidates.empty()) {
         std::vector<double> depths;
         depths.reserve(candidates.size());
@@ -41,6 +42,7 @@ Similarity similarity_for(const std::vector<Candidate>& candidates, const std::o
         const double px_per_m = camera->fx / median;
         s.radius_px = config.similarity_radius_m * px_per_m;
         s.width_tolerance_px = config.similarity_width_tolerance_m * px_per_m;
+        s.alternate_radius_px = config.finger_pad_width_m * px_per_m;
     }
     return s;
 }

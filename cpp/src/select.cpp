@@ -64,10 +64,13 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
     // closer than a finger, every cluster tried eight times) costs tests in proportion to the
     // places asked for, not to its candidates.
     constexpr std::size_t kSetAsidePerPlace = 8;
+    const auto beside_blocked = [&](std::size_t i) {
+        const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
+        return std::count_if(set_aside.begin(), set_aside.end(), near) >= kTriesBesideBlocked;
+    };
     auto suppressed = [&](std::size_t i) {
         const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
-        return std::any_of(chosen.begin(), chosen.end(), near) ||
-               std::count_if(set_aside.begin(), set_aside.end(), near) >= kTriesBesideBlocked;
+        return std::any_of(chosen.begin(), chosen.end(), near) || beside_blocked(i);
     };
     // Chooses candidate i if it fits, else sets it aside; whether it was chosen.
     auto take = [&](std::size_t i) {
@@ -94,6 +97,21 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
     }
     const auto by_score = [](const Grasp& a, const Grasp& b) { return a.score > b.score; };
     std::stable_sort(chosen.begin(), chosen.end(), by_score);
+    // Alternates, in score order after the grasps apart: on a small object one similarity radius
+    // holds every grasp at an angle, so few are apart, and a user whose first grasp fails (the arm
+    // cannot reach it, the object slips) wants the next one that fits beside it. Each is a pad's
+    // width from every grasp listed, and none beside a place where the fingers were already tried
+    // kTriesBesideBlocked times; those that do not fit count against the same bound on tests.
+    if (similarity.alternate_radius_px > 0.0) {
+        Similarity same = similarity;
+        same.radius_px = similarity.alternate_radius_px;
+        for (std::size_t i : ranked) {  // in score order: taken after the sort above, they stay so
+            if (done()) break;
+            const auto near = [&](const Candidate& g) { return similar(candidates[i], g, same); };
+            if (seen[i] || std::any_of(chosen.begin(), chosen.end(), near) || beside_blocked(i)) continue;
+            take(i);
+        }
+    }
     std::stable_sort(set_aside.begin(), set_aside.end(), by_score);
     for (Grasp& g : set_aside) {  // the places left, to grasps that do not fit, apart from all chosen
         if (chosen.size() == limit) break;

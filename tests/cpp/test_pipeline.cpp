@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <vector>
 
@@ -99,27 +100,36 @@ TEST(FindGrasp, GraspsWhoseFingersFitComeFirstEachPartByScore) {
     const Box& b = s.boxes[0];
     s.boxes.push_back(Box{b.u + b.size_u / 2 + 7 + 4, b.v, 8, 40, 0.0, 0.07});
     s.render();
-    const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), test::camera_for(s), Config{}, 8);
-    ASSERT_GE(grasps.size(), 6u);
-    std::size_t passing = 0;
-    while (passing < grasps.size() && grasps[passing].clearance_passed) ++passing;
-    ASSERT_GT(passing, 0u);
-    ASSERT_LT(passing, grasps.size());  // some fail: the post is in their way
-    for (std::size_t i = 0; i < grasps.size(); ++i) {
-        EXPECT_EQ(grasps[i].clearance_passed, i < passing) << "grasp " << i;
-        if (i + 1 < grasps.size() && i + 1 != passing) {
-            EXPECT_GE(grasps[i].score, grasps[i + 1].score) << i;
-        }
-    }
-    // Those that fail take no place from one that fits: of four places, select_best's, by score
-    // alone and tested after, hold fewer that fit than find_grasp's, which hold every one of them.
     const Config config;
     const Camera camera = test::camera_for(s);
-    const auto four = find_grasp(s.depth_view(), s.rgb_view(), camera, config, 4);
-    passing = static_cast<std::size_t>(
-        std::count_if(four.begin(), four.end(), [](const Grasp& g) { return g.clearance_passed; }));
+    // Places enough for every grasp apart, the alternates beside them and some that do not fit.
+    const auto grasps = find_grasp(s.depth_view(), s.rgb_view(), camera, config, 200);
     const auto candidates = find_candidates(s.depth_view(), s.rgb_view(), camera, config);
     const Similarity similarity = similarity_for(candidates, camera, config);
+    // The three parts, in this order: the grasps apart that fit (0), the alternates (1: similar to
+    // one listed before), those that do not fit (2); each by score.
+    const auto part_of = [&](std::size_t i) {
+        if (!grasps[i].clearance_passed) return 2;
+        const auto near = [&](const Grasp& g) { return similar(grasps[i], g, similarity); };
+        return std::any_of(grasps.begin(), grasps.begin() + static_cast<long>(i), near) ? 1 : 0;
+    };
+    std::map<int, int> in_part;
+    for (std::size_t i = 0; i < grasps.size(); ++i) {
+        ++in_part[part_of(i)];
+        if (i + 1 == grasps.size()) break;
+        EXPECT_LE(part_of(i), part_of(i + 1)) << "grasp " << i;
+        if (part_of(i) == part_of(i + 1)) {
+            EXPECT_GE(grasps[i].score, grasps[i + 1].score) << "grasp " << i;
+        }
+    }
+    EXPECT_GE(in_part[0], 6);
+    EXPECT_GT(in_part[1], 0);
+    EXPECT_GT(in_part[2], 0);  // some fail: the post is in their way
+    // Those that fail take no place from one that fits: of four places, select_best's, by score
+    // alone and tested after, hold fewer that fit than find_grasp's, which hold every one of them.
+    const auto four = find_grasp(s.depth_view(), s.rgb_view(), camera, config, 4);
+    const auto passing = static_cast<std::size_t>(
+        std::count_if(four.begin(), four.end(), [](const Grasp& g) { return g.clearance_passed; }));
     auto selected =
         select_best(candidates, score_candidates(candidates, similarity), similarity, config.grasps_per_object, 4);
     std::size_t selected_passing = 0;

@@ -30,7 +30,15 @@ Score scored(double score) {
     return s;
 }
 
-const Similarity kSimilarity{5.0, 0.2, 8.0, 1.0};
+const Similarity kSimilarity{5.0, 0.2, 8.0, 1.0};  // no alternates
+// The same, with alternates farther than 2 px (a pad's width) from every grasp listed.
+const Similarity kWithAlternates{5.0, 0.2, 8.0, 1.0, 2.0};
+
+std::vector<double> us_of(const std::vector<Grasp>& grasps) {
+    std::vector<double> us;
+    for (const Grasp& g : grasps) us.push_back(g.center.x());
+    return us;
+}
 
 }  // namespace
 
@@ -99,6 +107,18 @@ TEST(SelectBest, RejectsANaNScoreNamingIt) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("score 17 is NaN"), std::string::npos) << e.what();
     }
+}
+
+TEST(SelectBest, WhereTooFewAreApartAlternatesAPadsWidthApartFillThePlacesAfterThem) {
+    // Object 1's candidates all lie within one similarity radius (5 px) of its best; object 2 has
+    // one weak one. Two grasps are apart; the places left go to object 1's alternates, each more
+    // than 2 px from every grasp listed, after object 2's though they score higher.
+    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 1),   on_object(1, 2.5),
+                                      on_object(1, 3), on_object(1, 5.0), on_object(2, 100)};
+    const std::vector<Score> s = {scored(9), scored(8), scored(7), scored(6), scored(5), scored(1)};
+    EXPECT_EQ(us_of(select_best(c, s, kWithAlternates, 2, 6)), (std::vector<double>{0, 100, 2.5, 5}));
+    EXPECT_EQ(us_of(select_best(c, s, kWithAlternates, 2, 3)), (std::vector<double>{0, 100, 2.5}));
+    EXPECT_EQ(us_of(select_best(c, s, kSimilarity, 2, 6)), (std::vector<double>{0, 100})) << "no alternates";
 }
 
 TEST(SelectBest, EqualScoresKeepTheCandidatesOrder) {
@@ -204,6 +224,16 @@ TEST(SelectFitting, WithEveryCandidateFittingItIsSelectBest) {
     }
 }
 
+TEST(SelectFitting, AnAlternateIsTestedAndOneThatDoesNotFitTakesNoPlace) {
+    const std::vector<Candidate> c = {on_object(1, 0), on_object(1, 2.5), on_object(1, 5.0)};
+    const std::vector<Score> s = {scored(9), scored(8), scored(7)};
+    FailAt fail{{2.5}, {}};
+    const auto best = select_fitting(c, s, kWithAlternates, 2, 3, fail.test());
+    EXPECT_EQ(us_of(best), (std::vector<double>{0, 5}));  // 2.5 is similar to 0: no place for it
+    for (const auto& [u, n] : fail.calls) EXPECT_EQ(n, 1) << "candidate at u = " << u << " tested " << n << " times";
+    EXPECT_EQ(fail.calls.size(), 3u);
+}
+
 TEST(SelectFitting, GivesUpOnAGraspAfterEightSimilarOnesDoNotFit) {
     // Twelve similar candidates that all fail, and one far away that fits: eight of the twelve are
     // tested, the far one chosen, and one of those set aside fills a place, the others being similar to it.
@@ -214,15 +244,17 @@ TEST(SelectFitting, GivesUpOnAGraspAfterEightSimilarOnesDoNotFit) {
     std::vector<double> failing;
     for (int i = 0; i < 12; ++i) failing.push_back(0.25 * i);
     for (int i = 0; i < 13; ++i) s.push_back(scored(70 - i));
-    FailAt fail{failing, {}};
-    const auto best = select_fitting(c, s, kSimilarity, 2, 6, fail.test());
-    EXPECT_EQ(fail.calls.size(), 9u);  // 0 to 1.75 and the far one
-    EXPECT_EQ(fail.calls.count(2.0), 0u);
-    ASSERT_EQ(best.size(), 2u);
-    EXPECT_EQ(best[0].center.x(), 300.0);
-    EXPECT_TRUE(best[0].clearance_passed);
-    EXPECT_EQ(best[1].center.x(), 0.0);  // the best of those set aside
-    EXPECT_FALSE(best[1].clearance_passed);
+    for (const Similarity& similarity : {kSimilarity, kWithAlternates}) {  // no alternate beside them either
+        FailAt fail{failing, {}};
+        const auto best = select_fitting(c, s, similarity, 2, 6, fail.test());
+        EXPECT_EQ(fail.calls.size(), 9u);  // 0 to 1.75 and the far one
+        EXPECT_EQ(fail.calls.count(2.0), 0u);
+        ASSERT_EQ(best.size(), 2u);
+        EXPECT_EQ(best[0].center.x(), 300.0);
+        EXPECT_TRUE(best[0].clearance_passed);
+        EXPECT_EQ(best[1].center.x(), 0.0);  // the best of those set aside
+        EXPECT_FALSE(best[1].clearance_passed);
+    }
 }
 
 TEST(SelectFitting, StopsTestingAfterEightSetAsidePerPlace) {

@@ -26,6 +26,10 @@ struct Similarity {
     double angle_tolerance = 0.0;  //!< rad
     double width_tolerance_px = 0.0;
     double range_weight = 0.0;
+    // Where too few grasps are apart, select_fitting lists alternates beside them: similar ones
+    // whose centres are still farther than this from every grasp listed (a finger pad's width:
+    // nearer, at the same angle and width, both pads bear on the same patches). 0: no alternates.
+    double alternate_radius_px = 0.0;
 };
 
 // The pixel tolerances for a candidate set. With a camera, the metric tolerances converted at

@@ -5,6 +5,10 @@
 // suppression with the scoring's own similarity), so two picks are two different grasps.
 // First every object gets up to grasps_per_object picks (the report: the two best grasps of
 // every block), then the rest are filled by score up to n_best. The result is sorted by score.
+// Where fewer than n_best are apart (a small object: one similarity radius holds every grasp at
+// an angle), the places left go to alternates, after them in score order: similar candidates
+// whose centres lie farther than similarity.alternate_radius_px (a finger pad's width) from
+// every grasp listed.
 #pragma once
 
 #include "graspfind/score.hpp"
@@ -37,8 +41,10 @@ using FitTest = std::function<bool(Grasp&)>;
 // grasp suppresses none of the similar ones, a few millimetres over, until eight similar ones
 // have been set aside (then the rest are, untested), and the choice ends once eight times n_best
 // have been set aside in all: bounds on the tests, so that a frame where nothing fits costs tests
-// in proportion to n_best. The places left then go to the set-aside ones, by score, still apart
-// from those chosen. The result: the grasps that fit, by score, then the others, by score.
+// in proportion to n_best. The places left then go to alternates that fit (tested as they are
+// taken, within the same bound), then to the set-aside ones, by score, still apart from those
+// chosen. The result: the grasps apart that fit, by score, the alternates, by score, then those
+// that do not fit, by score.
 std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, const std::vector<Score>& scores,
                                   const Similarity& similarity, int grasps_per_object, int n_best, const FitTest& fits);
 
