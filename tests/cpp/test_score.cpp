@@ -117,4 +117,8 @@ TEST(SimilarityScore, MetricTolerancesScaleWithTheCandidatesDepth) {
     EXPECT_DOUBLE_EQ(near.radius_px, config.similarity_radius_m * 600.0 / 0.6);
     EXPECT_DOUBLE_EQ(far.radius_px, near.radius_px / 2);
     EXPECT_DOUBLE_EQ(similarity_for(c, std::nullopt, config).radius_px, config.similarity_radius_px);
+    // Alternates lie a finger pad's width apart, at the same scale.
+    EXPECT_DOUBLE_EQ(near.alternate_radius_px, config.finger_pad_width_m * 600.0 / 0.6);
+    EXPECT_DOUBLE_EQ(far.alternate_radius_px, near.alternate_radius_px / 2);
+    EXPECT_DOUBLE_EQ(similarity_for(c, std::nullopt, config).alternate_radius_px, config.finger_pad_width_px);
 }

@@ -291,3 +291,37 @@ def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own(
         true_objects.setdefault(g.object_id, set()).update(k for k, m in masks.items() if m[v, u])
     assert len(true_objects) >= 5
     assert max(len(s) for s in true_objects.values()) <= 4
+
+
+def similar(a, b, similarity):
+    """score.hpp's similarity: centres, widths and angles (mod pi) within its tolerances."""
+    turn = abs(a.angle - b.angle) % np.pi
+    return (
+        np.hypot(*np.subtract(a.center, b.center)) <= similarity.radius_px
+        and abs(a.width_px - b.width_px) <= similarity.width_tolerance_px
+        and min(turn, np.pi - turn) <= similarity.angle_tolerance
+    )
+
+
+def test_a_small_object_fills_its_places_with_alternates_a_pads_width_apart():
+    # A 5-8 cm mesh gives few grasps apart (a 5 cm similarity radius holds every grasp at an
+    # angle), so the places left go to alternates before any grasp that does not fit: similar
+    # grasps that fit, each more than a finger pad's width from every grasp listed before it,
+    # after all the grasps apart. Seeds 2 and 3 at qhigh: before the alternates, the sixth place
+    # went to a grasp whose fingers do not fit (clearance_passed false, score 0 and 1).
+    for seed in (2, 3):
+        frame = frames("meshes", seed)["qhigh"]
+        camera = frame.intrinsics.to_camera()
+        candidates = gf.find_candidates(frame.depth, frame.rgb, camera=camera)
+        similarity = gf.similarity_for(candidates, camera=camera)
+        pad_px = gf.Config().finger_pad_width_m * camera.fx / np.median([c.depth for c in candidates])
+        assert similarity.alternate_radius_px == pytest.approx(pad_px)
+        grasps = gf.find_grasp(frame.depth, frame.rgb, camera=camera, n_best=6)
+        assert len(grasps) == 6, seed
+        alternates = [i for i, g in enumerate(grasps) if any(similar(g, h, similarity) for h in grasps[:i])]
+        assert alternates, seed
+        assert alternates == list(range(alternates[0], 6)), (seed, alternates)  # after every grasp apart
+        for i in alternates:
+            assert grasps[i].clearance_passed, (seed, i)
+            gaps = [np.hypot(*np.subtract(grasps[i].center, h.center)) for h in grasps[:i]]
+            assert min(gaps) > similarity.alternate_radius_px, (seed, i, gaps)
