@@ -64,13 +64,15 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
     // closer than a finger, every cluster tried eight times) costs tests in proportion to the
     // places asked for, not to its candidates.
     constexpr std::size_t kSetAsidePerPlace = 8;
+    // Whether a grasp is similar to candidate i, by `by` (which must outlive the predicate).
+    const auto near_to = [&](std::size_t i, const Similarity& by) {
+        return [&candidates, &by, i](const Candidate& g) { return similar(candidates[i], g, by); };
+    };
     const auto beside_blocked = [&](std::size_t i) {
-        const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
-        return std::count_if(set_aside.begin(), set_aside.end(), near) >= kTriesBesideBlocked;
+        return std::count_if(set_aside.begin(), set_aside.end(), near_to(i, similarity)) >= kTriesBesideBlocked;
     };
     auto suppressed = [&](std::size_t i) {
-        const auto near = [&](const Candidate& g) { return similar(candidates[i], g, similarity); };
-        return std::any_of(chosen.begin(), chosen.end(), near) || beside_blocked(i);
+        return std::any_of(chosen.begin(), chosen.end(), near_to(i, similarity)) || beside_blocked(i);
     };
     // Chooses candidate i if it fits, else sets it aside; whether it was chosen.
     auto take = [&](std::size_t i) {
@@ -107,8 +109,7 @@ std::vector<Grasp> select_fitting(const std::vector<Candidate>& candidates, cons
         same.radius_px = similarity.alternate_radius_px;
         for (std::size_t i : ranked) {  // in score order: taken after the sort above, they stay so
             if (done()) break;
-            const auto near = [&](const Candidate& g) { return similar(candidates[i], g, same); };
-            if (seen[i] || std::any_of(chosen.begin(), chosen.end(), near) || beside_blocked(i)) continue;
+            if (seen[i] || std::any_of(chosen.begin(), chosen.end(), near_to(i, same)) || beside_blocked(i)) continue;
             take(i);
         }
     }
