@@ -863,7 +863,10 @@ PYBIND11_MODULE(graspfind_cpp, m) {
             return select_best(candidates, scores, s, cfg.grasps_per_object, n_best);
         },
         "candidates"_a, "scores"_a, "camera"_a = py::none(), "config"_a = py::none(), "n_best"_a = 6,
-        doc("Stage 4: the best per object, then by score.", {kCameraDoc, kConfigDoc, kNBestDoc}).c_str());
+        doc("Stage 4: the best per object, then by score, then alternates beside them where too few are apart "
+            "(Similarity.alternate_radius_px).",
+            {kCameraDoc, kConfigDoc, kNBestDoc})
+            .c_str());
 
     m.def(
         "find_grasp",
