@@ -249,9 +249,10 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     if (samples_.size() < 3 || !((hi - lo).norm() > config_->max_object_size_m)) return std::nullopt;
     // Only a plane parallel to the frame's support may be the floor: seen from the side, the near
     // wall's outer face holds more of the samples than the floor behind it, and would win.
+    const double least_cos = std::cos(kFloorTiltRad);  // asked of every draw: computed once
     const auto parallel = [&](const SupportPlane& p) {
         const auto normal = p.normal(*camera_);
-        return normal && std::abs(normal->dot(*support_normal_)) >= std::cos(kFloorTiltRad);
+        return normal && std::abs(normal->dot(*support_normal_)) >= least_cos;
     };
     const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0, parallel);
     if (!parallel(floor)) return std::nullopt;  // not found, or its refit on all its inliers tilted

@@ -177,9 +177,9 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
             const std::size_t first = local() % samples.size();
             p = plane_through(samples[first], near(first), near(first));
         }
-        if (!p) continue;
+        if (!p || !admitted(*p)) continue;  // before its tally: one not admitted is never the support
         Tally t = tally(*p, samples, tolerance_m, best_tally.on);
-        if (t.on <= best_tally.on || !t.may_support() || !admitted(*p)) continue;
+        if (t.on <= best_tally.on || !t.may_support()) continue;
         // A better support: its least-squares refit on its own inliers, where that is better still.
         const Eigen::Vector3d q = refitted_quickly(*p, samples, tolerance_m);
         if (const Tally tq = tally(q, samples, tolerance_m, t.on); tq.on > t.on && tq.may_support() && admitted(q)) {
