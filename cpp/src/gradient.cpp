@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <limits>
 
 namespace graspfind {
@@ -281,14 +282,19 @@ void find_edges(const DepthView& depth, float threshold, std::vector<int>& out) 
 
 namespace {
 
-// The central difference along one axis at (r, c) (right or down positive), or NaN where its
-// stencil leaves the image or touches a missing reading.
-double central_difference(const DepthView& depth, int r, int c, int dr, int dc) {
-    const int r0 = r - dr, c0 = c - dc, r1 = r + dr, c1 = c + dc;
+// Half the depth's rise from half_span pixels before (r, c) to half_span after, along one axis
+// (right or down positive): the central difference at half_span 1. NaN where its stencil leaves
+// the image or touches a missing reading.
+double span_difference(const DepthView& depth, int r, int c, int dr, int dc, int half_span = 1) {
+    const int r0 = r - dr * half_span, c0 = c - dc * half_span, r1 = r + dr * half_span, c1 = c + dc * half_span;
     if (r0 < 0 || c0 < 0 || r1 >= depth.rows || c1 >= depth.cols) return std::nan("");
     const double before = depth.at(r0, c0), after = depth.at(r1, c1);
     if (!valid_depth(before) || !valid_depth(after)) return std::nan("");
     return (after - before) / 2.0;
+}
+
+double central_difference(const DepthView& depth, int r, int c, int dr, int dc) {
+    return span_difference(depth, r, c, dr, dc);
 }
 
 // The part of the difference d at a pixel that the surface's slope beside it (the differences
@@ -328,6 +334,86 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
                                    return x * x + y * y < floor * floor;
                                }),
                 edges.end());
+}
+
+namespace {
+
+// The part of the rise d (span_difference at kBlendedStepHalfSpanPx) at a pixel that the steeper
+// of the surfaces beside it, read 2 kBlendedStepHalfSpanPx before and after at the same span, does
+// not explain, whichever way that one slopes (one side where only one can be read, the whole rise
+// where neither can). A filter's ramp lies between two faces each flat beside it; a curved
+// wall's fall (a bowl's, a cylinder's) has the rim or the body sloping on one side.
+double rise_between_flat_sides(const DepthView& depth, int r, int c, int dr, int dc, double d) {
+    constexpr int h = kBlendedStepHalfSpanPx;
+    double slope = 0.0;
+    for (const int side : {-2 * h, 2 * h}) {
+        const double beside = span_difference(depth, r + side * dr, c + side * dc, dr, dc, h);
+        if (!std::isnan(beside)) slope = std::max(slope, std::abs(beside));
+    }
+    return std::max(0.0, std::abs(d) - slope);
+}
+
+}  // namespace
+
+void add_blended_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& edges) {
+    constexpr int h = kBlendedStepHalfSpanPx;
+    if (depth.rows <= 2 * h || depth.cols <= 2 * h) return;
+    const double t = threshold;
+    const double sigmas = kEdgeNoiseSigmas * noise_sigma_1m;
+    const auto span_squared = [&](int r, int c) {
+        const double x = span_difference(depth, r, c, 0, 1, h), y = span_difference(depth, r, c, 1, 0, h);
+        return std::isnan(x) || std::isnan(y) ? -1.0 : x * x + y * y;
+    };
+    constexpr double kTan22_5 = 0.41421356237309503;
+    if (!std::is_sorted(edges.begin(), edges.end())) std::sort(edges.begin(), edges.end());
+    std::vector<int> added;
+    // Most pixels' rise is far under the threshold: float rows are first read through pointers,
+    // without a branch a pixel, so that the scan vectorises, and only the columns that may pass
+    // (with a margin for float's rounding; a missing reading's 0 passes, a NaN does not, as in
+    // span_difference) get the exact arithmetic.
+    const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
+    const float least = static_cast<float>(4.0 * t * t * 0.99);  // (2 x half the rise)^2
+    std::vector<std::uint8_t> may_pass(static_cast<std::size_t>(depth.cols), 1);
+    for (int r = h; r + h < depth.rows; ++r) {
+        if (float_rows) {
+            const float *above = depth.row<float>(r - h), *row = depth.row<float>(r), *below = depth.row<float>(r + h);
+            for (int c = h; c + h < depth.cols; ++c) {
+                const float dx = row[c + h] - row[c - h], dy = below[c] - above[c];
+                may_pass[static_cast<std::size_t>(c)] = dx * dx + dy * dy >= least;
+            }
+        }
+        for (int c = h; c + h < depth.cols; ++c) {
+            if (!may_pass[static_cast<std::size_t>(c)]) continue;
+            const double z = depth.at(r, c);
+            if (!valid_depth(z)) continue;
+            const double dx = span_difference(depth, r, c, 0, 1, h), dy = span_difference(depth, r, c, 1, 0, h);
+            if (std::isnan(dx) || std::isnan(dy)) continue;
+            const double floor = std::max(t, sigmas * z * z);
+            const double squared = dx * dx + dy * dy;
+            if (squared < floor * floor) continue;
+            const double x = rise_between_flat_sides(depth, r, c, 0, 1, dx);
+            const double y = rise_between_flat_sides(depth, r, c, 1, 0, dy);
+            if (x * x + y * y < floor * floor) continue;
+            // The ridge of the rise across the blend, along it (to the nearest of the eight
+            // directions, depth growing along (su, sv)): larger than the neighbour on the near
+            // side, no smaller than the one on the far side. A plateau, the rise of a step blended
+            // over fewer than 2h - 1 pixels, keeps its nearest pixel: the object's side.
+            const int su = std::abs(dx) > kTan22_5 * std::abs(dy) ? (dx > 0.0 ? 1 : -1) : 0;
+            const int sv = std::abs(dy) > kTan22_5 * std::abs(dx) ? (dy > 0.0 ? 1 : -1) : 0;
+            if (span_squared(r - sv, c - su) >= squared || span_squared(r + sv, c + su) > squared) continue;
+            // A step the central differences saw already, within the span, is not seen twice.
+            bool seen = false;
+            for (int k = -h; k <= h && !seen; ++k) {
+                seen = std::binary_search(edges.begin(), edges.end(), (r + k * sv) * depth.cols + c + k * su);
+            }
+            if (!seen) added.push_back(r * depth.cols + c);
+        }
+    }
+    if (added.empty()) return;
+    std::vector<int> merged;
+    merged.reserve(edges.size() + added.size());
+    std::set_union(edges.begin(), edges.end(), added.begin(), added.end(), std::back_inserter(merged));
+    edges.swap(merged);
 }
 
 void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatness_tolerance_m) {

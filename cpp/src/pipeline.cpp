@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -170,7 +171,12 @@ void find_frame_edges(const ConditionedFrame& frame, std::vector<int>& edges) {
     // boxes, against 954 and 269 clean). It blends them at any noise, smoothed or not (active
     // stereo from a low camera, 0.47 mm: 2,236 edge pixels and 1,179 candidates, against 1,657 and
     // 467 clean). A rendered step is one or two pixels wide: clean frames keep their edges.
-    if (from_a_sensor(frame.noise)) keep_ridges(frame.depth, edges, frame.config.flatness_tolerance_m);
+    // A sensor's filter may spread a step wider than any central difference sees: those are
+    // found over a wider span (add_blended_steps).
+    if (from_a_sensor(frame.noise)) {
+        keep_ridges(frame.depth, edges, frame.config.flatness_tolerance_m);
+        add_blended_steps(frame.depth, threshold, frame.noise.sigma_1m, edges);
+    }
 }
 
 std::vector<Candidate> find_candidates(const DepthView& depth, const RgbView& rgb, const std::optional<Camera>& camera,

@@ -384,6 +384,37 @@ TEST(FindCandidates, FindsBothAxesOfABoxSeenByANoisyQuantisedSensorWithShadows) 
     }
 }
 
+TEST(FindCandidates, FindsBothAxesOfABoxWhoseSidesASensorsFilterSpreadOverEightPixels) {
+    // A 30 mm box whose top (0.57 m, 41 x 41 pixels) falls to the table over eight pixels on every
+    // side, as the RealSense SDK's spatial filter leaves a block's sides: 3.75 mm a pixel, so no
+    // central difference reaches the 7.5 mm threshold. Under 0.2 mm of noise: a sensor's frame.
+    Scene s;
+    s.render();
+    std::mt19937 rng(11);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    for (int v = 0; v < s.rows; ++v) {
+        for (int u = 0; u < s.cols; ++u) {
+            const int outside = std::max({std::abs(u - 80) - 20, std::abs(v - 60) - 20, 0});
+            const double z = 0.6 - 0.03 * std::max(0.0, 1.0 - outside / 8.0);
+            s.at(u, v) = static_cast<float>(z + 0.0002 * unit(rng));
+        }
+    }
+    Workspace workspace;
+    Explanation why;
+    const auto cands = find_candidates(s.depth_view(), RgbView{}, test::camera_for(s), Config{}, workspace, &why);
+    SCOPED_TRACE(why.summary());
+    // Every centre on the box as it stood before the filter, its sides at the ramps' middles.
+    int across_u = 0, across_v = 0;
+    for (const Candidate& c : cands) {
+        EXPECT_LE(std::abs(c.center.x() - 80.0), 24.0);
+        EXPECT_LE(std::abs(c.center.y() - 60.0), 24.0);
+        across_u += std::abs(c.p2.x() - c.p1.x()) > 30 ? 1 : 0;
+        across_v += std::abs(c.p2.y() - c.p1.y()) > 30 ? 1 : 0;
+    }
+    EXPECT_GT(across_u, 5);
+    EXPECT_GT(across_v, 5);
+}
+
 TEST(Explanation, SaysWhichStageEmptiedTheResult) {
     Workspace workspace;
     Explanation why;

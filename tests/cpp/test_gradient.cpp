@@ -420,6 +420,59 @@ TEST(KeepSteps, KeepsAnEdgeWhoseSurroundingsCannotBeRead) {
     for (const int u : {79, 80}) EXPECT_NE(std::find(steps.begin(), steps.end(), 60 * s.cols + u), steps.end());
 }
 
+// A box 30 mm tall whose right side a sensor's filter spread into a ramp over seven pixels (the
+// top's 0.57 m at column 100, the table's 0.6 m from 108: 3.75 mm a pixel), its left side sharp.
+test::Scene box_with_a_spread_right_side(double height_m = 0.03) {
+    test::Scene s;
+    s.boxes.push_back({80.0, 60.0, 40.0, 40.0, 0.0, height_m});
+    s.render();
+    for (int v = 40; v <= 80; ++v) {
+        for (int u = 101; u < 108; ++u) s.at(u, v) = static_cast<float>(0.6 - height_m * (108 - u) / 8.0);
+    }
+    return s;
+}
+
+// The columns of `edges` on row v.
+std::vector<int> columns_on_row(const std::vector<int>& edges, int cols, int v) {
+    std::vector<int> u;
+    for (const int e : edges) {
+        if (e / cols == v) u.push_back(e % cols);
+    }
+    return u;
+}
+
+TEST(AddBlendedSteps, AStepSpreadOverSevenPixelsIsFoundOncePerRowInItsMiddle) {
+    const test::Scene s = box_with_a_spread_right_side();
+    std::vector<int> edges;
+    find_steps(s.depth_view(), 0.0075f, 0.0, edges);
+    for (int v = 45; v <= 75; ++v) ASSERT_EQ(columns_on_row(edges, s.cols, v), (std::vector<int>{59, 60})) << v;
+    const std::vector<int> before = edges;
+    add_blended_steps(s.depth_view(), 0.0075f, 0.0, edges);
+    // The rise over +-4 pixels peaks at the ramp's middle (the whole 30 mm, 15 mm its half); the
+    // sharp side, found already, is not found again beside itself.
+    for (int v = 45; v <= 75; ++v) EXPECT_EQ(columns_on_row(edges, s.cols, v), (std::vector<int>{59, 60, 104})) << v;
+    EXPECT_TRUE(std::is_sorted(edges.begin(), edges.end()));
+    EXPECT_TRUE(std::includes(edges.begin(), edges.end(), before.begin(), before.end()));
+}
+
+TEST(AddBlendedSteps, APlaneAsSteepAStepLowerThanTheFingersAndOneUnderTheNoiseAddNothing) {
+    test::Scene plane;  // the ramp's 3.75 mm a pixel everywhere: a slope, no step
+    plane.tilt_du = 0.00375;
+    plane.render();
+    std::vector<int> edges;
+    add_blended_steps(plane.depth_view(), 0.0075f, 0.0, edges);
+    EXPECT_TRUE(edges.empty());
+    // A 10 mm step spread over seven pixels: its half rise, 5 mm, is under the threshold.
+    edges.clear();
+    add_blended_steps(box_with_a_spread_right_side(0.01).depth_view(), 0.0075f, 0.0, edges);
+    EXPECT_EQ(std::count_if(edges.begin(), edges.end(), [](int e) { return e % 160 > 62; }), 0);
+    // Noise of 20 mm at 1 m (6.5 mm at the top's 0.57 m): its 3 sigma floor, 19.5 mm, is above
+    // the 15 mm of either side (only the corners, rising in both axes, pass it).
+    edges.clear();
+    add_blended_steps(box_with_a_spread_right_side().depth_view(), 0.0075f, 0.02, edges);
+    EXPECT_EQ(std::count_if(edges.begin(), edges.end(), [](int e) { return e / 160 >= 45 && e / 160 <= 75; }), 0);
+}
+
 TEST(KeepRidges, ABlendedStepKeepsTheMiddleOfItsBandAndASharpOneBothSides) {
     // The box's right side blended over three pixels, as a stereo camera's window and its edge
     // filter blend it: 0.5 m on the box, 0.53125, 0.5625 and 0.59375 (dyadic, so the two middle

@@ -59,6 +59,17 @@ constexpr int kSlopeOffsetPx = 5;
 constexpr double kEdgeNoiseSigmas = 3.0;
 void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges, double noise_sigma_1m = 0.0);
 
+// A sensor's filter can spread a step over several pixels (the RealSense SDK's spatial filter
+// turns a block's 30 mm step into a ramp of 1-7 mm a pixel over eight), whose central differences
+// then all fall short of the threshold. Adds to `edges` (sorted on return) the pixels where half
+// the depth's rise over +-kBlendedStepHalfSpanPx passes keep_steps' test (the threshold and the
+// noise's floor, less the surface's own slope read 2 kBlendedStepHalfSpanPx beside), at the ridge
+// of that rise along its direction. A step blended over up to 2 kBlendedStepHalfSpanPx - 1 pixels
+// gives half its height there, as a sharp one does in its central difference; the noise on the
+// difference is the same.
+constexpr int kBlendedStepHalfSpanPx = 4;
+void add_blended_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& edges);
+
 // Keeps the edge pixels (in place, order kept) whose gradient is no smaller than their two
 // neighbours' across the edge (along the gradient, to the nearest of eight directions): one pixel
 // a step, or two where they tie. A sensor that blends a step over two or three pixels (a stereo
