@@ -203,13 +203,28 @@ void ObjectRegions::for_each_pixel(const Region& g, PixelFn&& fn) const {
     }
 }
 
-// Whether an 8-neighbour of (r, c) is outside every region with a reading: on or behind the
-// frame's support (a hole or the image's edge is not outside: nothing is known there).
+// Marks in outside_ the pixels off region g's mask that its outline does not enclose: those a
+// 4-connected path off the region joins to the edge of its bounding box (padded by a pixel). A
+// sensor's noise drops pixels of a floor that stands as high as foreground_min_height_m (the
+// simulated bins' 10 mm) out of the mask, a speckle of holes all over it, and those are no
+// outside: read as one, nine tenths of a noisy bin's border was floor, and it was no container.
+void ObjectRegions::mark_outside(const Region& g) {
+    outside_origin_ = cv::Point(g.first_col - 1, g.first_row - 1);
+    outside_.create(g.last_row - g.first_row + 3, g.last_col - g.first_col + 3);
+    outside_.setTo(0);
+    for_each_pixel(g, [&](int y, int x) { outside_(y - outside_origin_.y, x - outside_origin_.x) = 1; });
+    cv::floodFill(outside_, cv::Point(0, 0), cv::Scalar(2), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
+}
+
+// Whether an 8-neighbour of (r, c), a pixel of the region mark_outside last marked, is outside
+// every region with a reading: on or behind the frame's support, and not enclosed by the region
+// (a hole or the image's edge is not outside: nothing is known there).
 bool ObjectRegions::touches_outside(int r, int c) const {
     for (int y = std::max(0, r - 1); y <= std::min(state_.rows - 1, r + 1); ++y) {
         const int* row = state_.ptr<int>(y);
+        const std::uint8_t* reached = outside_.ptr<std::uint8_t>(y - outside_origin_.y);
         for (int x = std::max(0, c - 1); x <= std::min(state_.cols - 1, c + 1); ++x) {
-            if (row[x] == -1 && valid_depth(depth_.at(y, x))) return true;
+            if (row[x] == -1 && reached[x - outside_origin_.x] == 2 && valid_depth(depth_.at(y, x))) return true;
         }
     }
     return false;
@@ -259,6 +274,7 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     // Enclosed: at most half of the region's border with the outside is floor. Each pixel's answer
     // is kept, in for_each_pixel's order, for mark_walls.
     long long border = 0, floor_border = 0;
+    mark_outside(g);
     on_border_.clear();
     for_each_pixel(g, [&](int y, int x) {
         on_border_.push_back(touches_outside(y, x));

@@ -128,6 +128,7 @@ private:
     void split_at_steps(int region);
     double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
+    void mark_outside(const Region& g);
     bool touches_outside(int r, int c) const;
     bool across_step(int r0, int c0, int r1, int c1) const;
     // 1 where both are readings more than max_step_m_ apart, else 0 (see across_step).
@@ -164,6 +165,8 @@ private:
     std::vector<PlanPoint> plan_;
     std::vector<Eigen::Vector2d> outline_;  // its border pixels (touching the outside) on the plan
     std::vector<bool> on_border_;           // touches_outside of a container's pixels, in for_each_pixel's order
+    cv::Mat1b outside_;                     // over a region's padded box: 1 the region, 2 outside it (mark_outside)
+    cv::Point outside_origin_;              // the image pixel of outside_'s (0, 0)
     cv::Mat1b plan_raster_;                 // 0 where the outer edge lies, else 255
     cv::Mat1f plan_distance_;               // cells from the outer edge
 };
