@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <functional>
+#include <random>
 #include <vector>
 
 using namespace graspfind;
@@ -184,6 +185,41 @@ TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
     }
     EXPECT_NE(box_region[0], box_region[1]);
     EXPECT_NE(box_region[1], box_region[2]);
+}
+
+// A floor as high as foreground_min_height_m above the table (the simulated bins': 10 mm) under a
+// sensor's noise: half of its pixels fall behind the foreground threshold, out of the mask, in a
+// speckle enclosed by the walls. Those holes are not the outside, so the bin is still a container
+// and is split as the clean one is: each box an object of its own, the walls fixtures.
+TEST(ObjectRegions, SplitABinWhoseFloorASensorsNoiseDropsHalfOutOfTheMask) {
+    BinOnTable bin;
+    std::mt19937 rng(2);
+    std::bernoulli_distribution dropped(0.5);
+    for (int v = 0; v < bin.frame.rows; ++v) {
+        for (int u = 0; u < bin.frame.cols; ++u) {
+            float& z = bin.frame.depth[static_cast<std::size_t>(v * bin.frame.cols + u)];
+            if (std::abs(z - bin.floor_depth(u)) < 1e-6 && dropped(rng)) z = static_cast<float>(kTableM);
+        }
+    }
+    const DepthView depth = bin.frame.view();
+    const Config config;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    ObjectRegions objects;
+    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    std::vector<int> box_region;
+    for (const Box& b : bin.boxes) {
+        const int region = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
+        ASSERT_GT(region, 0);
+        EXPECT_FALSE(objects.fixture(region));
+        EXPECT_FALSE(objects.larger_than_an_object(region, kTableM));
+        box_region.push_back(region);
+    }
+    EXPECT_NE(box_region[0], box_region[1]);
+    EXPECT_NE(box_region[1], box_region[2]);
+    const int wall = objects.at(BinOnTable::kV0 + 2, BinOnTable::kU0 + 100);
+    ASSERT_GT(wall, 0);
+    EXPECT_TRUE(objects.fixture(wall));
 }
 
 // A container rests on the table, so its floor lies parallel to it but for a few degrees. A plane
