@@ -275,15 +275,47 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     // is kept, in for_each_pixel's order, for mark_walls.
     long long border = 0, floor_border = 0;
     mark_outside(g);
-    on_border_.clear();
+    outline_pixels_.clear();
     for_each_pixel(g, [&](int y, int x) {
-        on_border_.push_back(touches_outside(y, x));
-        if (!on_border_.back()) return;
+        if (!touches_outside(y, x)) return;
+        outline_pixels_.push_back(y * cols + x);
         ++border;
         floor_border += floor.in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m) ? 0 : 1;
     });
     if (border == 0 || 2 * floor_border > border) return std::nullopt;
+    trace_outline();
     return floor;
+}
+
+// Marks in outside_ (3) the container's outline: its pixels on its border with the outside, and
+// those a chain of depth steps (across_step) joins to one. A sensor's inpainting fills the shadow
+// beside a wall with a ramp from the rim to the table, a step of 20 mm a pixel between neighbours:
+// no surface, yet its outer pixels touched the outside, and on the floor plan they lay 3 cm out from
+// the rim (their depths are the table's, their columns past the wall's), so the rim was contents, an
+// object, and was grasped. A wall's own border pixels (its rim's outer edge from above, the foot of
+// its outer face from the side) meet the rest of it without a step.
+void ObjectRegions::trace_outline() {
+    const int cols = state_.cols;
+    const auto mark = [&](int y, int x) -> std::uint8_t& {
+        return outside_(y - outside_origin_.y, x - outside_origin_.x);
+    };
+    stack_.clear();
+    for (const int p : outline_pixels_) {
+        mark(p / cols, p % cols) = 3;
+        stack_.push_back(p);
+    }
+    while (!stack_.empty()) {
+        const int p = stack_.back();
+        stack_.pop_back();
+        const int r = p / cols, c = p % cols;
+        for (int y = std::max(0, r - 1); y <= std::min(state_.rows - 1, r + 1); ++y) {
+            for (int x = std::max(0, c - 1); x <= std::min(cols - 1, c + 1); ++x) {
+                if (mark(y, x) != 1 || !across_step(r, c, y, x)) continue;
+                mark(y, x) = 3;
+                stack_.push_back(y * cols + x);
+            }
+        }
+    }
 }
 
 bool ObjectRegions::split_container(int region) {
@@ -318,9 +350,8 @@ void ObjectRegions::mark_walls(const Region& g, const SupportPlane& floor, const
     plan_.clear();
     outline_.clear();
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-    std::size_t k = 0;  // the pixel's place in on_border_ (container_floor's answers)
     for_each_pixel(g, [&](int y, int x) {
-        const bool on_border = on_border_[k++];
+        const bool on_border = outside_(y - outside_origin_.y, x - outside_origin_.x) == 3;  // trace_outline's
         const double z = depth_.at(y, x);
         const bool in_front = floor.in_front(x, y, z, config_->foreground_min_height_m);
         if (!in_front) state_(y, x) = kFloor;

@@ -222,6 +222,35 @@ TEST(ObjectRegions, SplitABinWhoseFloorASensorsNoiseDropsHalfOutOfTheMask) {
     EXPECT_TRUE(objects.fixture(wall));
 }
 
+// A sensor that inpaints its holes fills the shadow beside the left wall with a ramp from the rim
+// down to the table: 0.58, 0.56, 0.54 and 0.52 m over the four columns before it, 20 mm steps
+// between neighbours. On the floor plan the ramp's outer pixels lie 2.7 cm out from the rim's outer
+// edge (their depths near the table's, their columns past the wall), so measured from them the rim
+// was contents, an object. The outline runs across those steps to the rim: it is wall, a fixture.
+TEST(ObjectRegions, AWallBesideAnInpaintedRampIsStillAWall) {
+    BinOnTable bin;
+    for (int v = BinOnTable::kV0; v < BinOnTable::kV0 + BinOnTable::kInnerV + 2 * BinOnTable::kWallPx; ++v) {
+        for (int k = 1; k <= 4; ++k) {
+            bin.frame.depth[static_cast<std::size_t>(v * bin.frame.cols + BinOnTable::kU0 - k)] =
+                static_cast<float>(0.5 + 0.02 * k);
+        }
+    }
+    const DepthView depth = bin.frame.view();
+    const Config config;
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    ObjectRegions objects;
+    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    const int rim = objects.at(BinOnTable::kV0 + 100, BinOnTable::kU0 + 3);
+    ASSERT_GT(rim, 0);
+    EXPECT_TRUE(objects.fixture(rim));
+    for (const Box& b : bin.boxes) {
+        const int region = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
+        ASSERT_GT(region, 0);
+        EXPECT_FALSE(objects.fixture(region));
+    }
+}
+
 // A container rests on the table, so its floor lies parallel to it but for a few degrees. A plane
 // tilted further inside walls (here 15 degrees) is no floor: the region stays whole, its boxes
 // with its walls, a fixture by its size. At 5 degrees it is still split. (Objects up to 30 cm

@@ -129,6 +129,7 @@ private:
     double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
     void mark_outside(const Region& g);
+    void trace_outline();
     bool touches_outside(int r, int c) const;
     bool across_step(int r0, int c0, int r1, int c1) const;
     // 1 where both are readings more than max_step_m_ apart, else 0 (see across_step).
@@ -164,8 +165,8 @@ private:
     };
     std::vector<PlanPoint> plan_;
     std::vector<Eigen::Vector2d> outline_;  // its border pixels (touching the outside) on the plan
-    std::vector<bool> on_border_;           // touches_outside of a container's pixels, in for_each_pixel's order
-    cv::Mat1b outside_;                     // over a region's padded box: 1 the region, 2 outside it (mark_outside)
+    std::vector<int> outline_pixels_;       // a container's pixels that touch the outside
+    cv::Mat1b outside_;                     // a region's padded box: 1 the region, 2 outside it, 3 its outline
     cv::Point outside_origin_;              // the image pixel of outside_'s (0, 0)
     cv::Mat1b plan_raster_;                 // 0 where the outer edge lies, else 255
     cv::Mat1f plan_distance_;               // cells from the outer edge
