@@ -11,7 +11,8 @@ import graspfind_cpp as gf
 import numpy as np
 import pytest
 
-from graspfind.sim import sensor_transform
+from graspfind.sim import SENSOR_NAMES, sensor_transform
+from graspfind.sim.objects import object_masks
 from graspfind.trials import SceneTrials, render_scene, scene_spec
 
 
@@ -103,3 +104,36 @@ def test_on_these_frames_some_fingers_would_strike_the_outline_at_the_nominal_op
     """The frames above exercise the widening: some grasps open past the nominal."""
     widened = {name: sum(e > 0.001 for e in openings_past_nominal(noisy_frame(name))[0]) for name in SENSORS}
     assert sum(widened.values()) >= 3, widened
+
+
+def centres_on_objects(frame, found):
+    """How many of the grasps' or candidates' centres lie on an object's mask."""
+    masks = object_masks(frame).values()
+    return sum(any(m[int(round(g.center[1])), int(round(g.center[0]))] for m in masks) for g in found)
+
+
+@pytest.mark.parametrize("name", SENSOR_NAMES)
+def test_a_bin_seen_by_any_sensor_gets_grasps_all_on_its_objects(name):
+    """Before session 23 no bin under any sensor model got a grasp. The noise drops the pixels of
+    its floor, 10 mm above the table, out of the mask, and those holes were read as the outside,
+    so the bin was no container. Under inpainting, the ramp filled in beside a wall then put the
+    rim's outline 3 cm out, and the rim passed for an object."""
+    for seed in (0, 1):
+        spec = scene_spec(0, seed, ("bin",))
+        frame = sensor_transform(name, 1.0)(render_scene(spec), np.random.default_rng(spec.seed))
+        grasps = gf.find_grasp(frame.depth, None, camera=frame.intrinsics.to_camera(), n_best=6)
+        assert len(grasps) == 6, (name, seed)
+        assert centres_on_objects(frame, grasps) == 6, (name, seed)
+
+
+def test_every_block_whose_sides_the_spatial_filter_spread_into_ramps_gets_candidates():
+    """The RealSense spatial filter turns a 30 mm block's sides into ramps of 1-7 mm a pixel over
+    eight pixels, under the 7.5 mm edge threshold: the mixed scene's second block got none."""
+    spec = scene_spec(1, seed=0)
+    assert spec.kind == "mixed"
+    frame = sensor_transform("active_stereo_filtered", 1.0)(render_scene(spec), np.random.default_rng(spec.seed))
+    candidates = gf.find_candidates(frame.depth, None, camera=frame.intrinsics.to_camera())
+    masks = object_masks(frame)
+    for obj in frame.objects:
+        mask = masks[obj.body_id]
+        assert any(mask[int(round(c.center[1])), int(round(c.center[0]))] for c in candidates), obj.name
