@@ -391,16 +391,17 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
             const double floor = std::max(t, sigmas * z * z);
             const double squared = dx * dx + dy * dy;
             if (squared < floor * floor) continue;
-            const double x = rise_between_flat_sides(depth, r, c, 0, 1, dx);
-            const double y = rise_between_flat_sides(depth, r, c, 1, 0, dy);
-            if (x * x + y * y < floor * floor) continue;
             // The ridge of the rise across the blend, along it (to the nearest of the eight
             // directions, depth growing along (su, sv)): larger than the neighbour on the near
             // side, no smaller than the one on the far side. A plateau, the rise of a step blended
-            // over fewer than 2h - 1 pixels, keeps its nearest pixel: the object's side.
+            // over fewer than 2h - 1 pixels, keeps its nearest pixel: the object's side. (Asked
+            // first: of the pixels whose rise passes, about one in four is a ridge.)
             const int su = std::abs(dx) > kTan22_5 * std::abs(dy) ? (dx > 0.0 ? 1 : -1) : 0;
             const int sv = std::abs(dy) > kTan22_5 * std::abs(dx) ? (dy > 0.0 ? 1 : -1) : 0;
             if (span_squared(r - sv, c - su) >= squared || span_squared(r + sv, c + su) > squared) continue;
+            const double x = rise_between_flat_sides(depth, r, c, 0, 1, dx);
+            const double y = rise_between_flat_sides(depth, r, c, 1, 0, dy);
+            if (x * x + y * y < floor * floor) continue;
             // A step the central differences saw already, within the span, is not seen twice.
             bool seen = false;
             for (int k = -h; k <= h && !seen; ++k) {
