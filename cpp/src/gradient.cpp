@@ -285,11 +285,12 @@ namespace {
 // Half the depth's rise from half_span pixels before (r, c) to half_span after, along one axis
 // (right or down positive): the central difference at half_span 1. NaN where its stencil leaves
 // the image or touches a missing reading.
-double span_difference(const DepthView& depth, int r, int c, int dr, int dc, int half_span = 1) {
+inline double span_difference(const DepthView& depth, int r, int c, int dr, int dc, int half_span = 1) {
+    constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
     const int r0 = r - dr * half_span, c0 = c - dc * half_span, r1 = r + dr * half_span, c1 = c + dc * half_span;
-    if (r0 < 0 || c0 < 0 || r1 >= depth.rows || c1 >= depth.cols) return std::nan("");
+    if (r0 < 0 || c0 < 0 || r1 >= depth.rows || c1 >= depth.cols) return kNone;
     const double before = depth.at(r0, c0), after = depth.at(r1, c1);
-    if (!valid_depth(before) || !valid_depth(after)) return std::nan("");
+    if (!valid_depth(before) || !valid_depth(after)) return kNone;
     return (after - before) / 2.0;
 }
 
@@ -366,20 +367,23 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
     };
     constexpr double kTan22_5 = 0.41421356237309503;
     if (!std::is_sorted(edges.begin(), edges.end())) std::sort(edges.begin(), edges.end());
+    std::vector<std::uint8_t> is_edge(static_cast<std::size_t>(depth.rows) * static_cast<std::size_t>(depth.cols), 0);
+    for (const int e : edges) is_edge[static_cast<std::size_t>(e)] = 1;
     std::vector<int> added;
     // Most pixels' rise is far under the threshold: float rows are first read through pointers,
-    // without a branch a pixel, so that the scan vectorises, and only the columns that may pass
-    // (with a margin for float's rounding; a missing reading's 0 passes, a NaN does not, as in
-    // span_difference) get the exact arithmetic.
+    // without a branch a pixel, and only the columns that may pass (with a margin for float's
+    // rounding; a missing reading's 0 passes, a NaN does not, as in span_difference) get the
+    // exact arithmetic. The marks are ints: a byte's store may alias the depth's floats, and the
+    // compiler then left the scan a pixel at a time.
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
     const float least = static_cast<float>(4.0 * t * t * 0.99);  // (2 x half the rise)^2
-    std::vector<std::uint8_t> may_pass(static_cast<std::size_t>(depth.cols), 1);
+    std::vector<int> may_pass(static_cast<std::size_t>(depth.cols), 1);
     for (int r = h; r + h < depth.rows; ++r) {
         if (float_rows) {
             const float *above = depth.row<float>(r - h), *row = depth.row<float>(r), *below = depth.row<float>(r + h);
             for (int c = h; c + h < depth.cols; ++c) {
                 const float dx = row[c + h] - row[c - h], dy = below[c] - above[c];
-                may_pass[static_cast<std::size_t>(c)] = dx * dx + dy * dy >= least;
+                may_pass[static_cast<std::size_t>(c)] = static_cast<int>(dx * dx + dy * dy >= least);
             }
         }
         for (int c = h; c + h < depth.cols; ++c) {
@@ -405,7 +409,7 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
             // A step the central differences saw already, within the span, is not seen twice.
             bool seen = false;
             for (int k = -h; k <= h && !seen; ++k) {
-                seen = std::binary_search(edges.begin(), edges.end(), (r + k * sv) * depth.cols + c + k * su);
+                seen = is_edge[static_cast<std::size_t>((r + k * sv) * depth.cols + c + k * su)] != 0;
             }
             if (!seen) added.push_back(r * depth.cols + c);
         }

@@ -62,9 +62,11 @@ void keep_steps(const DepthView& depth, float threshold, std::vector<int>& edges
 // A sensor's filter can spread a step over several pixels (the RealSense SDK's spatial filter
 // turns a block's 30 mm step into a ramp of 1-7 mm a pixel over eight), whose central differences
 // then all fall short of the threshold. Adds to `edges` (sorted on return) the pixels where half
-// the depth's rise over +-kBlendedStepHalfSpanPx passes keep_steps' test (the threshold and the
-// noise's floor, less the surface's own slope read 2 kBlendedStepHalfSpanPx beside), at the ridge
-// of that rise along its direction. A step blended over up to 2 kBlendedStepHalfSpanPx - 1 pixels
+// the depth's rise over +-kBlendedStepHalfSpanPx passes keep_steps' floor (the threshold and the
+// noise at the pixel's depth) once the steeper of the surfaces beside it, read
+// 2 kBlendedStepHalfSpanPx before and after at the same span, is taken off, at the ridge of that
+// rise along its direction, and not within kBlendedStepHalfSpanPx of an edge already in `edges`
+// along that direction. A step blended over up to 2 kBlendedStepHalfSpanPx - 1 pixels
 // gives half its height there, as a sharp one does in its central difference; the noise on the
 // difference is the same.
 constexpr int kBlendedStepHalfSpanPx = 4;
