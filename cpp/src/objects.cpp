@@ -213,6 +213,16 @@ void ObjectRegions::mark_outside(const Region& g) {
     outside_.create(g.last_row - g.first_row + 3, g.last_col - g.first_col + 3);
     outside_.setTo(0);
     for_each_pixel(g, [&](int y, int x) { outside_(y - outside_origin_.y, x - outside_origin_.x) = 1; });
+    // A region that runs off the image encloses nothing that is known: its outline goes on beyond
+    // the frame. Everything off it is outside (the ARC bins' surround, one region along the
+    // image's edges, took the holes in it for enclosed, and its pieces passed for a container's
+    // contents).
+    const bool runs_off = g.first_row == 0 || g.first_col == 0 || g.last_row + 1 == state_.rows ||
+                          g.last_col + 1 == state_.cols;
+    if (runs_off) {
+        outside_.setTo(2, outside_ == 0);
+        return;
+    }
     cv::floodFill(outside_, cv::Point(0, 0), cv::Scalar(2), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
 }
 
