@@ -217,8 +217,8 @@ void ObjectRegions::mark_outside(const Region& g) {
     // the frame. Everything off it is outside (the ARC bins' surround, one region along the
     // image's edges, took the holes in it for enclosed, and its pieces passed for a container's
     // contents).
-    const bool runs_off = g.first_row == 0 || g.first_col == 0 || g.last_row + 1 == state_.rows ||
-                          g.last_col + 1 == state_.cols;
+    const bool runs_off =
+        g.first_row == 0 || g.first_col == 0 || g.last_row + 1 == state_.rows || g.last_col + 1 == state_.cols;
     if (runs_off) {
         outside_.setTo(2, outside_ == 0);
         return;
