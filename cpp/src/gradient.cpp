@@ -354,6 +354,23 @@ double rise_between_flat_sides(const DepthView& depth, int r, int c, int dr, int
     return std::max(0.0, std::abs(d) - slope);
 }
 
+// add_blended_steps' scan of float rows, a pixel at a time (kernels::blended_candidates_avx2's
+// reference, and the columns it leaves): the columns of [c0, c1) whose stencil is valid and
+// whose q = (2 x half the rise)^2 is no less than `least` nor than 0.99 (noise_scale z^2)^2, into
+// `out`; returns how many.
+int blended_candidates_scalar(const float* above, const float* row, const float* below, int half_span, int c0, int c1,
+                              float least, float noise_scale, int* out) {
+    int count = 0;
+    for (int c = c0; c < c1; ++c) {
+        const float left = row[c - half_span], right = row[c + half_span], up = above[c], down = below[c], z = row[c];
+        const float a = right - left, b = down - up, q = a * a + b * b;
+        if (!(q >= least)) continue;
+        const float noise = noise_scale * z * z;
+        if (q >= 0.99f * noise * noise && stencil_valid(left, right, up, down, z)) out[count++] = c;
+    }
+    return count;
+}
+
 }  // namespace
 
 void add_blended_steps(const DepthView& depth, float threshold, double noise_sigma_1m, std::vector<int>& edges) {
@@ -370,24 +387,36 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
     std::vector<std::uint8_t> is_edge(static_cast<std::size_t>(depth.rows) * static_cast<std::size_t>(depth.cols), 0);
     for (const int e : edges) is_edge[static_cast<std::size_t>(e)] = 1;
     std::vector<int> added;
-    // Most pixels' rise is far under the threshold: float rows are first read through pointers,
-    // without a branch a pixel, and only the columns that may pass (with a margin for float's
-    // rounding; a missing reading's 0 passes, a NaN does not, as in span_difference) get the
-    // exact arithmetic. The marks are ints: a byte's store may alias the depth's floats, and the
-    // compiler then left the scan a pixel at a time.
+    // Most pixels' rise is far under the floor: float rows are first scanned in float, with a
+    // margin for its rounding (blended_candidates_scalar, a register at a time where the machine
+    // has AVX2), and only the columns that may pass get the exact arithmetic.
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
-    const float least = static_cast<float>(4.0 * t * t * 0.99);  // (2 x half the rise)^2
-    std::vector<int> may_pass(static_cast<std::size_t>(depth.cols), 1);
+    const auto least = static_cast<float>(4.0 * t * t * 0.99);  // (2 x half the rise)^2
+    const auto noise_scale = static_cast<float>(2.0 * sigmas);
+#ifdef GRASPFIND_AVX2
+    const bool avx2 = avx2_enabled();
+#endif
+    std::vector<int> columns(static_cast<std::size_t>(depth.cols));
     for (int r = h; r + h < depth.rows; ++r) {
+        int count = 0;
         if (float_rows) {
             const float *above = depth.row<float>(r - h), *row = depth.row<float>(r), *below = depth.row<float>(r + h);
-            for (int c = h; c + h < depth.cols; ++c) {
-                const float dx = row[c + h] - row[c - h], dy = below[c] - above[c];
-                may_pass[static_cast<std::size_t>(c)] = static_cast<int>(dx * dx + dy * dy >= least);
+            int c = h;
+#ifdef GRASPFIND_AVX2
+            if (avx2) {
+                const kernels::EdgeCandidates found = kernels::blended_candidates_avx2(
+                    above, row, below, h, c, depth.cols - h, least, noise_scale, columns.data());
+                c = found.next_column;
+                count = found.count;
             }
+#endif
+            count += blended_candidates_scalar(above, row, below, h, c, depth.cols - h, least, noise_scale,
+                                               columns.data() + count);
+        } else {
+            for (int c = h; c + h < depth.cols; ++c) columns[static_cast<std::size_t>(count++)] = c;
         }
-        for (int c = h; c + h < depth.cols; ++c) {
-            if (!may_pass[static_cast<std::size_t>(c)]) continue;
+        for (int i = 0; i < count; ++i) {
+            const int c = columns[static_cast<std::size_t>(i)];
             const double z = depth.at(r, c);
             if (!valid_depth(z)) continue;
             const double dx = span_difference(depth, r, c, 0, 1, h), dy = span_difference(depth, r, c, 1, 0, h);

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <string>
@@ -103,6 +104,47 @@ TEST(Simd, ScalarPathsGiveTheSameSmoothing) {
                 << cols << " cols, radius " << radius;
         }
     }
+}
+
+TEST(Simd, ScalarPathsAndDoubleDepthGiveTheSameBlendedSteps) {
+    if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
+    // The tilted boxes with every side spread over eight pixels, as a sensor's filter spreads
+    // them, noise, and holes: the float scan, in AVX2 or a pixel at a time, passes on no fewer
+    // pixels than the exact arithmetic, which a double view gets everywhere.
+    test::Scene s = boxes_on_a_tilted_table();
+    std::vector<float> spread = s.depth;
+    std::mt19937 rng(5);
+    std::normal_distribution<float> noise(0.0f, 0.0005f);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    for (int v = 0; v < s.rows; ++v) {
+        for (int u = 0; u < s.cols; ++u) {
+            float sum = 0.0f;
+            for (int k = -4; k < 4; ++k)
+                sum += s.depth[static_cast<std::size_t>(v * s.cols + std::clamp(u + k, 0, s.cols - 1))];
+            spread[static_cast<std::size_t>(v * s.cols + u)] = uniform(rng) < 0.01f ? 0.0f : sum / 8.0f + noise(rng);
+        }
+    }
+    const DepthView view = view_of(spread, s.rows, s.cols);
+    const std::vector<double> wide(spread.begin(), spread.end());
+    // Thresholds and noise floors from a few millimetres to past the highest side's half rise,
+    // so that some ridges fall just above and below each: a scan that dropped a pixel the exact
+    // test passes shows on some of them.
+    std::size_t found = 0;
+    for (int mm = 4; mm <= 60; mm += 2) {
+        for (const double noise_sigma_1m : {0.0, 0.01, 0.05}) {
+            const auto blended = [&](const DepthView& depth) {
+                std::vector<int> edges;
+                add_blended_steps(depth, static_cast<float>(mm) * 1e-3f, noise_sigma_1m, edges);
+                return edges;
+            };
+            const std::vector<int> fast = blended(view);
+            found += fast.size();
+            const std::string what = std::to_string(mm) + " mm, noise " + std::to_string(noise_sigma_1m);
+            EXPECT_EQ(fast, scalar([&] { return blended(view); })) << what;
+            EXPECT_EQ(fast, blended(view_of(wide, s.rows, s.cols))) << what;
+        }
+    }
+    EXPECT_GT(found, 1000u);
 }
 
 TEST(Simd, ScalarPathsGiveTheSameGraspsWithAndWithoutCameraOrColour) {

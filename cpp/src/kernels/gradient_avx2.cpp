@@ -161,6 +161,27 @@ int gradient_row_avx2(const double* above, const double* row, const double* belo
     return gradient_row_4(above, row, below, c0, c1, gx, gy, mag);
 }
 
+EdgeCandidates blended_candidates_avx2(const float* above, const float* row, const float* below, int half_span, int c0,
+                                       int c1, float least, float noise_scale, int* out) {
+    using L = Lanes<float>;
+    const L::V bound = L::set(least), scale = L::set(noise_scale), margin = L::set(0.99f);
+    int count = 0;
+    int c = c0;
+    for (; c + L::kWidth <= c1; c += L::kWidth) {
+        const L::V left = L::load(row + c - half_span), right = L::load(row + c + half_span);
+        const L::V up = L::load(above + c), down = L::load(below + c);
+        const L::V a = L::sub(right, left), b = L::sub(down, up);
+        const L::V q = L::add(L::mul(a, a), L::mul(b, b));
+        unsigned lanes = L::bits(L::at_least(q, bound));
+        if (lanes == 0) continue;
+        const L::V z = L::load(row + c), noise = L::mul(L::mul(scale, z), z);
+        lanes &= L::bits(
+            L::both(L::at_least(q, L::mul(L::mul(margin, noise), noise)), stencil_valid(left, right, up, down, z)));
+        for (; lanes != 0; lanes &= lanes - 1) out[count++] = c + __builtin_ctz(lanes);
+    }
+    return {c, count};
+}
+
 EdgeCandidates edge_candidates_avx2(const float* above, const float* row, const float* below, int c0, int c1,
                                     float maybe, float certain, EdgeCandidate* out) {
     return edge_candidates(above, row, below, c0, c1, maybe, certain, out);

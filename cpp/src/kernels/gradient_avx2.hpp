@@ -34,6 +34,14 @@ EdgeCandidates edge_candidates_avx2(const float* above, const float* row, const 
 EdgeCandidates edge_candidates_avx2(const double* above, const double* row, const double* below, int c0, int c1,
                                     double maybe, double certain, EdgeCandidate* out);
 
+// add_blended_steps' scan a register of pixels at a time, gradient.cpp's blended_candidates_scalar
+// arithmetic in float: every column of [c0, next_column) whose stencil (row[c -+ half_span],
+// above[c], below[c] and row[c]) is valid and whose q = (right - left)^2 + (down - up)^2 is no
+// less than `least` nor than 0.99 (noise_scale z^2)^2 goes to `out` (room for c1 - c0), in column
+// order.
+EdgeCandidates blended_candidates_avx2(const float* above, const float* row, const float* below, int half_span, int c0,
+                                       int c1, float least, float noise_scale, int* out);
+
 //! GradientTiles::ExponentRange's fields, without its member functions.
 struct ExponentBits {
     std::uint32_t largest, smallest;
