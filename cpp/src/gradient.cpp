@@ -354,19 +354,40 @@ double rise_between_flat_sides(const DepthView& depth, int r, int c, int dr, int
     return std::max(0.0, std::abs(d) - slope);
 }
 
+// The rise from `before` to `after` where both are valid depths, 0 where not.
+inline float readable_rise(float before, float after) {
+    return valid_depth(before) && valid_depth(after) ? after - before : 0.0f;
+}
+
+// rise_between_flat_sides in float, for full rises (twice the half ones), with room for float's
+// rounding: the rise past the steeper side, plus 1e-5 of both (each of the three differences is
+// within 2^-24 of itself).
+inline float rise_past_sides(float rise, float side_before, float side_after) {
+    const float magnitude = std::abs(rise), slope = std::max(std::abs(side_before), std::abs(side_after));
+    return std::max(magnitude - slope, 0.0f) + 1e-5f * (magnitude + slope);
+}
+
 // add_blended_steps' scan of float rows, a pixel at a time (kernels::blended_candidates_avx2's
-// reference, and the columns it leaves): the columns of [c0, c1) whose stencil is valid and
-// whose q = (2 x half the rise)^2 is no less than `least` nor than 0.99 (noise_scale z^2)^2, into
-// `out`; returns how many.
-int blended_candidates_scalar(const float* above, const float* row, const float* below, int half_span, int c0, int c1,
-                              float least, float noise_scale, int* out) {
+// reference, and the columns it leaves; a far row may be null, off the image): the columns of
+// [c0, c1) whose stencil is valid and whose q = (2 x half the rise)^2, before and after the
+// sides are taken off, is no less than `least` nor than 0.99 (noise_scale z^2)^2, into `out`;
+// returns how many. A side off the image or on a missing depth is no slope, as in
+// rise_between_flat_sides.
+int blended_candidates_scalar(const kernels::BlendedRows& rows, int half_span, int c0, int c1, int cols, float least,
+                              float noise_scale, int* out) {
+    const int h = half_span;
     int count = 0;
     for (int c = c0; c < c1; ++c) {
-        const float left = row[c - half_span], right = row[c + half_span], up = above[c], down = below[c], z = row[c];
+        const float left = rows.row[c - h], right = rows.row[c + h], up = rows.above[c], down = rows.below[c];
+        const float z = rows.row[c];
         const float a = right - left, b = down - up, q = a * a + b * b;
         if (!(q >= least)) continue;
-        const float noise = noise_scale * z * z;
-        if (q >= 0.99f * noise * noise && stencil_valid(left, right, up, down, z)) out[count++] = c;
+        const float noise = noise_scale * z * z, floor = std::max(least, 0.99f * noise * noise);
+        const float x = rise_past_sides(a, c >= 3 * h ? readable_rise(rows.row[c - 3 * h], left) : 0.0f,
+                                        c + 3 * h < cols ? readable_rise(right, rows.row[c + 3 * h]) : 0.0f);
+        const float y = rise_past_sides(b, rows.far_above ? readable_rise(rows.far_above[c], up) : 0.0f,
+                                        rows.far_below ? readable_rise(down, rows.far_below[c]) : 0.0f);
+        if (q >= floor && x * x + y * y >= floor && stencil_valid(left, right, up, down, z)) out[count++] = c;
     }
     return count;
 }
@@ -387,9 +408,10 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
     std::vector<std::uint8_t> is_edge(static_cast<std::size_t>(depth.rows) * static_cast<std::size_t>(depth.cols), 0);
     for (const int e : edges) is_edge[static_cast<std::size_t>(e)] = 1;
     std::vector<int> added;
-    // Most pixels' rise is far under the floor: float rows are first scanned in float, with a
-    // margin for its rounding (blended_candidates_scalar, a register at a time where the machine
-    // has AVX2), and only the columns that may pass get the exact arithmetic.
+    // Most pixels' rise is far under the floor, or is a receding surface's, explained by its
+    // sides: float rows are first scanned in float, with room for its rounding
+    // (blended_candidates_scalar, a register at a time where the machine has AVX2), and only the
+    // columns that may pass both get the exact arithmetic.
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
     const auto least = static_cast<float>(4.0 * t * t * 0.99);  // (2 x half the rise)^2
     const auto noise_scale = static_cast<float>(2.0 * sigmas);
@@ -400,18 +422,25 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
     for (int r = h; r + h < depth.rows; ++r) {
         int count = 0;
         if (float_rows) {
-            const float *above = depth.row<float>(r - h), *row = depth.row<float>(r), *below = depth.row<float>(r + h);
+            const kernels::BlendedRows rows{r >= 3 * h ? depth.row<float>(r - 3 * h) : nullptr, depth.row<float>(r - h),
+                                            depth.row<float>(r), depth.row<float>(r + h),
+                                            r + 3 * h < depth.rows ? depth.row<float>(r + 3 * h) : nullptr};
+            const auto scalar = [&](int c0, int c1) {
+                count +=
+                    blended_candidates_scalar(rows, h, c0, c1, depth.cols, least, noise_scale, columns.data() + count);
+            };
+            // The kernel reads the sides: its columns and rows keep them on the image.
             int c = h;
 #ifdef GRASPFIND_AVX2
-            if (avx2) {
+            if (avx2 && rows.far_above && rows.far_below && depth.cols > 6 * h) {
+                scalar(h, 3 * h);
                 const kernels::EdgeCandidates found = kernels::blended_candidates_avx2(
-                    above, row, below, h, c, depth.cols - h, least, noise_scale, columns.data());
+                    rows, h, 3 * h, depth.cols - 3 * h, least, noise_scale, columns.data() + count);
                 c = found.next_column;
-                count = found.count;
+                count += found.count;
             }
 #endif
-            count += blended_candidates_scalar(above, row, below, h, c, depth.cols - h, least, noise_scale,
-                                               columns.data() + count);
+            scalar(c, depth.cols - h);
         } else {
             for (int c = h; c + h < depth.cols; ++c) columns[static_cast<std::size_t>(count++)] = c;
         }

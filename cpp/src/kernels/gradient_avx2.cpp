@@ -161,22 +161,49 @@ int gradient_row_avx2(const double* above, const double* row, const double* belo
     return gradient_row_4(above, row, below, c0, c1, gx, gy, mag);
 }
 
-EdgeCandidates blended_candidates_avx2(const float* above, const float* row, const float* below, int half_span, int c0,
-                                       int c1, float least, float noise_scale, int* out) {
+namespace {
+
+inline __m256 absolute(__m256 x) {
+    return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), x);
+}
+
+// The rise from `before` to `after` where both are valid depths, 0 where not.
+inline __m256 readable_rise(__m256 before, __m256 after) {
+    return _mm256_and_ps(_mm256_sub_ps(after, before), _mm256_and_ps(valid_depth8(before), valid_depth8(after)));
+}
+
+// gradient.cpp's rise_past_sides on eight lanes.
+inline __m256 rise_past_sides(__m256 rise, __m256 side_before, __m256 side_after) {
+    const __m256 magnitude = absolute(rise);
+    const __m256 slope = _mm256_max_ps(absolute(side_before), absolute(side_after));
+    const __m256 past = _mm256_max_ps(_mm256_sub_ps(magnitude, slope), _mm256_setzero_ps());
+    return _mm256_add_ps(past, _mm256_mul_ps(_mm256_set1_ps(1e-5f), _mm256_add_ps(magnitude, slope)));
+}
+
+}  // namespace
+
+EdgeCandidates blended_candidates_avx2(const BlendedRows& rows, int half_span, int c0, int c1, float least,
+                                       float noise_scale, int* out) {
     using L = Lanes<float>;
+    const int h = half_span;
     const L::V bound = L::set(least), scale = L::set(noise_scale), margin = L::set(0.99f);
     int count = 0;
     int c = c0;
     for (; c + L::kWidth <= c1; c += L::kWidth) {
-        const L::V left = L::load(row + c - half_span), right = L::load(row + c + half_span);
-        const L::V up = L::load(above + c), down = L::load(below + c);
+        const L::V left = L::load(rows.row + c - h), right = L::load(rows.row + c + h);
+        const L::V up = L::load(rows.above + c), down = L::load(rows.below + c);
         const L::V a = L::sub(right, left), b = L::sub(down, up);
         const L::V q = L::add(L::mul(a, a), L::mul(b, b));
         unsigned lanes = L::bits(L::at_least(q, bound));
         if (lanes == 0) continue;
-        const L::V z = L::load(row + c), noise = L::mul(L::mul(scale, z), z);
-        lanes &= L::bits(
-            L::both(L::at_least(q, L::mul(L::mul(margin, noise), noise)), stencil_valid(left, right, up, down, z)));
+        const L::V z = L::load(rows.row + c), noise = L::mul(L::mul(scale, z), z);
+        const L::V floor = _mm256_max_ps(bound, L::mul(L::mul(margin, noise), noise));
+        const L::V x = rise_past_sides(a, readable_rise(L::load(rows.row + c - 3 * h), left),
+                                       readable_rise(right, L::load(rows.row + c + 3 * h)));
+        const L::V y = rise_past_sides(b, readable_rise(L::load(rows.far_above + c), up),
+                                       readable_rise(down, L::load(rows.far_below + c)));
+        lanes &= L::bits(L::both(L::both(L::at_least(q, floor), L::at_least(L::add(L::mul(x, x), L::mul(y, y)), floor)),
+                                 stencil_valid(left, right, up, down, z)));
         for (; lanes != 0; lanes &= lanes - 1) out[count++] = c + __builtin_ctz(lanes);
     }
     return {c, count};

@@ -34,13 +34,16 @@ EdgeCandidates edge_candidates_avx2(const float* above, const float* row, const 
 EdgeCandidates edge_candidates_avx2(const double* above, const double* row, const double* below, int c0, int c1,
                                     double maybe, double certain, EdgeCandidate* out);
 
+//! Rows r - 3 half_span, r - half_span, r, r + half_span and r + 3 half_span of a float view.
+struct BlendedRows {
+    const float *far_above, *above, *row, *below, *far_below;
+};
+
 // add_blended_steps' scan a register of pixels at a time, gradient.cpp's blended_candidates_scalar
-// arithmetic in float: every column of [c0, next_column) whose stencil (row[c -+ half_span],
-// above[c], below[c] and row[c]) is valid and whose q = (right - left)^2 + (down - up)^2 is no
-// less than `least` nor than 0.99 (noise_scale z^2)^2 goes to `out` (room for c1 - c0), in column
-// order.
-EdgeCandidates blended_candidates_avx2(const float* above, const float* row, const float* below, int half_span, int c0,
-                                       int c1, float least, float noise_scale, int* out);
+// arithmetic in float, on columns [c0, c1) with 3 half_span <= c0 and c1 <= cols - 3 half_span:
+// the columns that may pass, into `out` (room for c1 - c0) in column order.
+EdgeCandidates blended_candidates_avx2(const BlendedRows& rows, int half_span, int c0, int c1, float least,
+                                       float noise_scale, int* out);
 
 //! GradientTiles::ExponentRange's fields, without its member functions.
 struct ExponentBits {
