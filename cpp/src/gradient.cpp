@@ -294,6 +294,17 @@ inline double span_difference(const DepthView& depth, int r, int c, int dr, int 
     return (after - before) / 2.0;
 }
 
+//! A pixel step (su, sv) along (dx, dy), to the nearest of the eight directions (tan 22.5
+//! degrees splits them).
+struct NeighbourStep {
+    int su, sv;
+};
+inline NeighbourStep step_along(double dx, double dy) {
+    constexpr double kTan22_5 = 0.41421356237309503;
+    return {std::abs(dx) > kTan22_5 * std::abs(dy) ? (dx > 0.0 ? 1 : -1) : 0,
+            std::abs(dy) > kTan22_5 * std::abs(dx) ? (dy > 0.0 ? 1 : -1) : 0};
+}
+
 double central_difference(const DepthView& depth, int r, int c, int dr, int dc) {
     return span_difference(depth, r, c, dr, dc);
 }
@@ -403,7 +414,6 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
         const double x = span_difference(depth, r, c, 0, 1, h), y = span_difference(depth, r, c, 1, 0, h);
         return std::isnan(x) || std::isnan(y) ? -1.0 : x * x + y * y;
     };
-    constexpr double kTan22_5 = 0.41421356237309503;
     if (!std::is_sorted(edges.begin(), edges.end())) std::sort(edges.begin(), edges.end());
     std::vector<std::uint8_t> is_edge(static_cast<std::size_t>(depth.rows) * static_cast<std::size_t>(depth.cols), 0);
     for (const int e : edges) is_edge[static_cast<std::size_t>(e)] = 1;
@@ -458,8 +468,8 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
             // side, no smaller than the one on the far side. A plateau, the rise of a step blended
             // over fewer than 2h - 1 pixels, keeps its nearest pixel: the object's side. (Asked
             // first: of the pixels whose rise passes, about one in four is a ridge.)
-            const int su = std::abs(dx) > kTan22_5 * std::abs(dy) ? (dx > 0.0 ? 1 : -1) : 0;
-            const int sv = std::abs(dy) > kTan22_5 * std::abs(dx) ? (dy > 0.0 ? 1 : -1) : 0;
+            const NeighbourStep along = step_along(dx, dy);
+            const int su = along.su, sv = along.sv;
             if (span_squared(r - sv, c - su) >= squared || span_squared(r + sv, c + su) > squared) continue;
             const double x = rise_between_flat_sides(depth, r, c, 0, 1, dx);
             const double y = rise_between_flat_sides(depth, r, c, 1, 0, dy);
@@ -490,9 +500,6 @@ void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatnes
         return Differences{central_difference(depth, r, c, 0, 1), central_difference(depth, r, c, 1, 0)};
     };
     const auto inside = [&](int y, int x) { return y >= 0 && x >= 0 && y < depth.rows && x < depth.cols; };
-    // The neighbour across the edge: the gradient's direction rounded to the nearest of the
-    // eight (tan 22.5 degrees splits them).
-    constexpr double kTan22_5 = 0.41421356237309503;
     std::vector<int> kept;
     kept.reserve(edges.size());
     for (const int e : edges) {
@@ -502,9 +509,10 @@ void keep_ridges(const DepthView& depth, std::vector<int>& edges, double flatnes
             kept.push_back(e);  // not find_edges': left as it is
             continue;
         }
-        // Along the gradient (k > 0) the depth grows: outward, towards the step's far side.
-        const int su = std::abs(g.x) > kTan22_5 * std::abs(g.y) ? (g.x > 0.0 ? 1 : -1) : 0;
-        const int sv = std::abs(g.y) > kTan22_5 * std::abs(g.x) ? (g.y > 0.0 ? 1 : -1) : 0;
+        // The neighbour across the edge, along the gradient (k > 0), where the depth grows:
+        // outward, towards the step's far side.
+        const NeighbourStep along = step_along(g.x, g.y);
+        const int su = along.su, sv = along.sv;
         // Whether the outward neighbour (k = 1) is no far side, so that it could start the pair
         // itself: the search's near-side rule at it.
         const auto outward_starts_the_pair = [&]() {
