@@ -281,8 +281,9 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     };
     const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0, parallel);
     if (!parallel(floor)) return std::nullopt;  // not found, or its refit on all its inliers tilted
-    // Enclosed: at most half of the region's border with the outside is floor. Each pixel's answer
-    // is kept, in for_each_pixel's order, for mark_walls.
+    // Enclosed: at most half of the region's border with the outside is floor. The border's
+    // pixels are kept in outline_pixels_, from which trace_outline marks the outline that
+    // mark_walls reads.
     long long border = 0, floor_border = 0;
     mark_outside(g);
     outline_pixels_.clear();

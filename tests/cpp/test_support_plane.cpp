@@ -70,6 +70,20 @@ struct BinOnTable {
     Camera camera() const { return Camera{kFx, kFx, (frame.cols - 1) / 2.0, (frame.rows - 1) / 2.0}; }
 };
 
+// A bin's frame split into regions as find_grasp splits it. The views, the config and the plane
+// are members, not temporaries: the regions keep references to them.
+struct BinRegions {
+    explicit BinRegions(const BinOnTable& bin)
+        : depth(bin.frame.view()), table(fit_support_plane(depth, config.foreground_min_height_m / 2.0)) {
+        objects.reset(depth, rgb, config, table, bin.camera());
+    }
+    DepthView depth;
+    RgbView rgb;
+    Config config;
+    SupportPlane table;
+    ObjectRegions objects;
+};
+
 int box_at(const std::vector<Box>& boxes, double u, double v) {
     for (std::size_t i = 0; i < boxes.size(); ++i)
         if (Scene::inside(boxes[i], u, v)) return static_cast<int>(i);
@@ -201,12 +215,9 @@ TEST(ObjectRegions, SplitABinWhoseFloorASensorsNoiseDropsHalfOutOfTheMask) {
             if (std::abs(z - bin.floor_depth(u)) < 1e-6 && dropped(rng)) z = static_cast<float>(kTableM);
         }
     }
-    const DepthView depth = bin.frame.view();
-    const Config config;
-    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
-    ASSERT_TRUE(table.found);
-    ObjectRegions objects;
-    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    BinRegions regions(bin);
+    ASSERT_TRUE(regions.table.found);
+    ObjectRegions& objects = regions.objects;
     std::vector<int> box_region;
     for (const Box& b : bin.boxes) {
         const int region = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
@@ -235,12 +246,9 @@ TEST(ObjectRegions, AWallBesideAnInpaintedRampIsStillAWall) {
                 static_cast<float>(0.5 + 0.02 * k);
         }
     }
-    const DepthView depth = bin.frame.view();
-    const Config config;
-    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
-    ASSERT_TRUE(table.found);
-    ObjectRegions objects;
-    objects.reset(depth, RgbView{}, config, table, bin.camera());
+    BinRegions regions(bin);
+    ASSERT_TRUE(regions.table.found);
+    ObjectRegions& objects = regions.objects;
     const int rim = objects.at(BinOnTable::kV0 + 100, BinOnTable::kU0 + 3);
     ASSERT_GT(rim, 0);
     EXPECT_TRUE(objects.fixture(rim));
