@@ -284,16 +284,15 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     // Enclosed: at most half of the region's border with the outside is floor. The border's
     // pixels are kept in outline_pixels_, from which trace_outline marks the outline that
     // mark_walls reads.
-    long long border = 0, floor_border = 0;
+    std::size_t floor_border = 0;
     mark_outside(g);
     outline_pixels_.clear();
     for_each_pixel(g, [&](int y, int x) {
         if (!touches_outside(y, x)) return;
         outline_pixels_.push_back(y * cols + x);
-        ++border;
         floor_border += floor.in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m) ? 0 : 1;
     });
-    if (border == 0 || 2 * floor_border > border) return std::nullopt;
+    if (outline_pixels_.empty() || 2 * floor_border > outline_pixels_.size()) return std::nullopt;
     trace_outline();
     return floor;
 }
