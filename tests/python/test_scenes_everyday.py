@@ -12,6 +12,7 @@ import pytest
 from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, grasp_pose_to_world, object_masks, project
 from graspfind.sim import objects as sim_objects
 from graspfind.sim.client import DirectClient
+from test_noisy_grasps import centres_on_objects  # how many centres lie on an object's mask
 
 SEEDS = (0, 1, 2)
 VIEWS = ("qhigh", "fixed35", "fixed70")
@@ -27,9 +28,7 @@ def frames(kind, seed):
 def grasps_on_objects(frame):
     """(grasps, how many have their centre on an object's mask)."""
     grasps = gf.find_grasp(frame.depth, frame.rgb, camera=frame.intrinsics.to_camera(), n_best=6)
-    masks = object_masks(frame)
-    on = sum(any(m[int(round(g.center[1])), int(round(g.center[0]))] for m in masks.values()) for g in grasps)
-    return grasps, on
+    return grasps, centres_on_objects(frame, grasps)
 
 
 @pytest.mark.parametrize("kind", EVERYDAY_KINDS)
