@@ -379,11 +379,12 @@ inline float rise_past_sides(float rise, float side_before, float side_after) {
 }
 
 // add_blended_steps' scan of float rows, a pixel at a time (kernels::blended_candidates_avx2's
-// reference, and the columns it leaves; a far row may be null, off the image): the columns of
+// reference, and the columns it leaves): the columns of
 // [c0, c1) whose stencil is valid and whose q = (2 x half the rise)^2, before and after the
 // sides are taken off, is no less than `least` nor than 0.99 (noise_scale z^2)^2, into `out`;
 // returns how many. A side off the image or on a missing depth is no slope, as in
-// rise_between_flat_sides.
+// rise_between_flat_sides (off the top or the bottom, the caller passes the near row as the far
+// one: a rise from a depth to itself is 0).
 int blended_candidates_scalar(const kernels::BlendedRows& rows, int half_span, int c0, int c1, int cols, float least,
                               float noise_scale, int* out) {
     const int h = half_span;
@@ -396,8 +397,8 @@ int blended_candidates_scalar(const kernels::BlendedRows& rows, int half_span, i
         const float noise = noise_scale * z * z, floor = std::max(least, 0.99f * noise * noise);
         const float x = rise_past_sides(a, c >= 3 * h ? readable_rise(rows.row[c - 3 * h], left) : 0.0f,
                                         c + 3 * h < cols ? readable_rise(right, rows.row[c + 3 * h]) : 0.0f);
-        const float y = rise_past_sides(b, rows.far_above ? readable_rise(rows.far_above[c], up) : 0.0f,
-                                        rows.far_below ? readable_rise(down, rows.far_below[c]) : 0.0f);
+        const float y =
+            rise_past_sides(b, readable_rise(rows.far_above[c], up), readable_rise(down, rows.far_below[c]));
         if (q >= floor && x * x + y * y >= floor && stencil_valid(left, right, up, down, z)) out[count++] = c;
     }
     return count;
@@ -432,9 +433,14 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
     for (int r = h; r + h < depth.rows; ++r) {
         int count = 0;
         if (float_rows) {
-            const kernels::BlendedRows rows{r >= 3 * h ? depth.row<float>(r - 3 * h) : nullptr, depth.row<float>(r - h),
-                                            depth.row<float>(r), depth.row<float>(r + h),
-                                            r + 3 * h < depth.rows ? depth.row<float>(r + 3 * h) : nullptr};
+            // A far row off the image is the near row, so that its side is no slope and the
+            // kernel reads every row (the scalar scan of the 24 rows near the top and the bottom
+            // took 18.6 M of 176 M instructions on two qtilt30 frames, the kernel 72 M).
+            const float* above = depth.row<float>(r - h);
+            const float* below = depth.row<float>(r + h);
+            const kernels::BlendedRows rows{r >= 3 * h ? depth.row<float>(r - 3 * h) : above, above,
+                                            depth.row<float>(r), below,
+                                            r + 3 * h < depth.rows ? depth.row<float>(r + 3 * h) : below};
             const auto scalar = [&](int c0, int c1) {
                 count +=
                     blended_candidates_scalar(rows, h, c0, c1, depth.cols, least, noise_scale, columns.data() + count);
@@ -442,7 +448,7 @@ void add_blended_steps(const DepthView& depth, float threshold, double noise_sig
             // The kernel reads the sides: its columns and rows keep them on the image.
             int c = h;
 #ifdef GRASPFIND_AVX2
-            if (avx2 && rows.far_above && rows.far_below && depth.cols > 6 * h) {
+            if (avx2 && depth.cols > 6 * h) {
                 scalar(h, 3 * h);
                 const kernels::EdgeCandidates found = kernels::blended_candidates_avx2(
                     rows, h, 3 * h, depth.cols - 3 * h, least, noise_scale, columns.data() + count);
