@@ -11,6 +11,7 @@ import graspfind_cpp as gf
 import numpy as np
 import pytest
 
+from grasp_masks import centres_on, on_mask
 from graspfind.sim import SENSOR_NAMES, sensor_transform
 from graspfind.sim.objects import object_masks
 from graspfind.trials import SceneTrials, render_scene, scene_spec
@@ -109,7 +110,7 @@ def test_on_these_frames_some_fingers_would_strike_the_outline_at_the_nominal_op
 def centres_on_objects(frame, found):
     """How many of the grasps' or candidates' centres lie on an object's mask."""
     masks = object_masks(frame).values()
-    return sum(any(m[int(round(g.center[1])), int(round(g.center[0]))] for m in masks) for g in found)
+    return sum(any(on_mask(m, g) for m in masks) for g in found)
 
 
 @pytest.mark.parametrize("name", SENSOR_NAMES)
@@ -135,5 +136,4 @@ def test_every_block_whose_sides_the_spatial_filter_spread_into_ramps_gets_candi
     candidates = gf.find_candidates(frame.depth, None, camera=frame.intrinsics.to_camera())
     masks = object_masks(frame)
     for obj in frame.objects:
-        mask = masks[obj.body_id]
-        assert any(mask[int(round(c.center[1])), int(round(c.center[0]))] for c in candidates), obj.name
+        assert centres_on(masks[obj.body_id], candidates), obj.name

@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from grasp_masks import centres_on, on_mask
+
 gf = pytest.importorskip("graspfind_cpp")
 Image = pytest.importorskip("PIL.Image")
 
@@ -64,11 +66,6 @@ def resampled(depth, mask, camera, scale):
     return depth, mask, sized.resized(*size)
 
 
-def centre_on_mask(grasp, mask):
-    u, v = (int(round(x)) for x in grasp.center)
-    return bool(mask[v, u])
-
-
 @pytest.mark.parametrize("name", TABLETOP + BIN)
 @pytest.mark.parametrize("with_rgb", [True, False])
 def test_every_real_frame_is_conditioned_and_explained(name, with_rgb):
@@ -119,7 +116,7 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
     depth, _, camera, mask = load(name)
     grasps = gf.find_grasp(depth, None, camera=camera)
     assert grasps, "no grasp"
-    on = sum(centre_on_mask(g, mask) for g in grasps)
+    on = centres_on(mask, grasps)
     assert on >= 0.95 * len(grasps), f"{on} of {len(grasps)} on the object"
 
 
@@ -134,7 +131,7 @@ def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
         depth, _, camera, mask = load(name)
         depth, mask, camera = resampled(depth, mask, camera, scale)
         grasps = gf.find_grasp(depth, None, camera=camera)
-        grasps_on += sum(centre_on_mask(g, mask) for g in grasps)
+        grasps_on += centres_on(mask, grasps)
         grasps_all += len(grasps)
     assert grasps_all >= 2 * len(TABLETOP)
     assert grasps_on >= 0.95 * grasps_all, f"{grasps_on} of {grasps_all} on the objects"
@@ -160,5 +157,5 @@ def test_an_empty_real_bin_gets_no_grasp(scale):
 def test_a_real_mug_and_bottle_are_grasped_across_their_body(name):
     depth, _, camera, mask = load(name)
     grasps = gf.find_grasp(depth, None, camera=camera)
-    across = [g for g in grasps if g.width_m > 0.06 and g.clearance_passed and centre_on_mask(g, mask)]
+    across = [g for g in grasps if g.width_m > 0.06 and g.clearance_passed and on_mask(mask, g)]
     assert across, [(round(g.width_m, 3), g.clearance_passed) for g in grasps]

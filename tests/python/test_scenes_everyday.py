@@ -9,6 +9,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
+from grasp_masks import centres_on, on_mask
 from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, grasp_pose_to_world, object_masks, project
 from graspfind.sim import objects as sim_objects
 from graspfind.sim.client import DirectClient
@@ -240,8 +241,7 @@ def test_every_object_in_the_bin_gets_candidates_where_it_leans_on_a_wall():
             mask = masks[obj.body_id]
             if mask.sum() < 1500:
                 continue
-            on = sum(bool(mask[int(round(c.center[1])), int(round(c.center[0]))]) for c in candidates)
-            assert on > 0, (seed, obj.name)
+            assert centres_on(mask, candidates) > 0, (seed, obj.name)
 
 
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():
@@ -265,8 +265,7 @@ def test_lying_bodies_are_grasped_across_their_body_at_its_widest_line():
             heights = [
                 grasp_pose_to_world(frame.camera_pose_world, np.asarray(g.pose))[2, 3] - frame.table_top_z_m
                 for g in grasps
-                if masks[obj.body_id][int(round(g.center[1])), int(round(g.center[0]))]
-                and abs(g.width_m - diameter) < 0.2 * diameter
+                if on_mask(masks[obj.body_id], g) and abs(g.width_m - diameter) < 0.2 * diameter
             ]
             assert heights, (seed, obj.name)
             assert all(0.0 <= h - diameter / 2 <= 0.012 for h in heights), (seed, obj.name, heights)
@@ -286,8 +285,7 @@ def test_a_piles_touching_objects_of_different_heights_are_objects_of_their_own(
     masks = object_masks(frame)
     true_objects = {}
     for g in candidates:
-        u, v = int(round(g.center[0])), int(round(g.center[1]))
-        true_objects.setdefault(g.object_id, set()).update(k for k, m in masks.items() if m[v, u])
+        true_objects.setdefault(g.object_id, set()).update(k for k, m in masks.items() if on_mask(m, g))
     assert len(true_objects) >= 5
     assert max(len(s) for s in true_objects.values()) <= 4
 
