@@ -23,7 +23,8 @@ add_library(graspfind_core STATIC
 # family has it, and run only where avx2_enabled() (cpu.hpp, simd.hpp) says the machine does.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set(GRASPFIND_AVX2_KERNELS
-    src/kernels/gradient_avx2.cpp src/kernels/normals_avx2.cpp src/kernels/score_avx2.cpp src/kernels/smoothing_avx2.cpp src/kernels/walk_avx2.cpp)
+    src/kernels/gradient_avx2.cpp src/kernels/holes_avx2.cpp src/kernels/normals_avx2.cpp src/kernels/score_avx2.cpp
+    src/kernels/smoothing_avx2.cpp src/kernels/walk_avx2.cpp)
   target_sources(graspfind_core PRIVATE ${GRASPFIND_AVX2_KERNELS})
   set_source_files_properties(${GRASPFIND_AVX2_KERNELS} PROPERTIES COMPILE_OPTIONS -mavx2)
 endif()

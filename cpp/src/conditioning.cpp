@@ -3,6 +3,7 @@
 #include "cpu.hpp"
 #include "graspfind/depth.hpp"
 #include "graspfind/gradient.hpp"
+#include "kernels/holes_avx2.hpp"
 #include "kernels/smoothing_avx2.hpp"
 #include "statistics.hpp"
 
@@ -112,20 +113,19 @@ namespace {
 
 // fill_holes' planes, rows x cols in C order: the copy; a byte a pixel, 0 where it has a reading,
 // kOpen where it is a hole no run has filled yet, kFilled where one has; and at each filled hole
-// the length of the shortest bounded run of holes through it so far (read only there). The byte
-// plane is written only in the rows with a hole: the passes after the copy read only those (a
-// sensor's frame has holes on a few percent of its pixels, mostly beside its edges, often in a
-// fifth of its rows, and in all of them where a stereo camera's band at one side has none). A
-// byte, not the length's int, where the passes look for holes: a fourth of the memory they read
-// (a D435's band of 35 columns put a hole in every row, and the int plane's writes and reads
-// were three quarters of the filling).
+// the length of the shortest bounded run of holes through it so far (read only there). The passes
+// after the copy read only the rows with a hole (a sensor's frame has holes on a few percent of
+// its pixels, mostly beside its edges, often in a fifth of its rows, and in all of them where a
+// stereo camera's band at one side has none). A byte, not the length's int, where the passes look
+// for holes: a fourth of the memory they read (a D435's band of 35 columns put a hole in every
+// row, and the int plane's writes and reads were three quarters of the filling).
 struct HolePlanes {
     std::vector<float>& out;
     std::vector<int>& run;
     std::vector<std::uint8_t>& hole;
     int rows, cols;
     std::vector<unsigned char> row_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(rows), 0);
-    std::vector<unsigned char> column_has_hole = std::vector<unsigned char>(static_cast<std::size_t>(cols), 0);
+    std::vector<std::uint8_t> column_has_hole = std::vector<std::uint8_t>(static_cast<std::size_t>(cols), 0);
     int filled = 0;  // the holes filled
     static constexpr std::uint8_t kOpen = 1, kFilled = 2;
 
@@ -148,43 +148,44 @@ struct HolePlanes {
     }
 };
 
+// Row r's copy from `row` (which may be the copy itself), its holes marked, in one pass: returns
+// how many pixels have no reading. Eight at a time where the machine has AVX2
+// (kernels::copy_row_marking_holes_avx2), the rest here; without a branch on the reading (holes
+// come at random).
+int copy_row_marking_holes(const float* row, HolePlanes& p, int r) {
+    static_assert(HolePlanes::kOpen == 1, "a hole's byte is its 0 or 1, as the kernel writes it");
+    float* o = p.out.data() + p.index(r, 0);
+    std::uint8_t* h = p.hole.data() + p.index(r, 0);
+    std::uint8_t* column_has_hole = p.column_has_hole.data();
+    int holes = 0, c = 0;
+#ifdef GRASPFIND_AVX2
+    if (avx2_enabled()) c = kernels::copy_row_marking_holes_avx2(row, o, h, column_has_hole, p.cols, holes);
+#endif
+    for (; c < p.cols; ++c) {
+        const int hole = 1 - has_reading(row[c]);
+        o[c] = hole ? 0.0f : row[c];
+        h[c] = static_cast<std::uint8_t>(hole);  // HolePlanes::kOpen or 0
+        column_has_hole[c] |= static_cast<std::uint8_t>(hole);
+        holes += hole;
+    }
+    return holes;
+}
+
 // The copy, each hole marked: returns how many pixels have no reading.
 int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
     int holes = 0;
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
     for (int r = 0; r < p.rows; ++r) {
-        const float* row = float_rows ? depth.row<float>(r) : nullptr;
-        float* o = p.out.data() + p.index(r, 0);
-        int row_holes = 0;
-        // Without a branch on the reading (holes come at random), and in float where the rows are
-        // float arrays (has_reading) so that the compiler vectorises it.
-        if (float_rows) {
-            for (int c = 0; c < p.cols; ++c) {
-                const int hole = 1 - has_reading(row[c]);
-                o[c] = hole ? 0.0f : row[c];
-                row_holes += hole;
-            }
-        } else {
-            for (int c = 0; c < p.cols; ++c) {
-                // The test on the float the copy keeps, as in the float rows: a reading too small
-                // for a float is a hole in both passes.
-                const auto z = static_cast<float>(depth.at(r, c));
-                const int hole = 1 - has_reading(z);
-                o[c] = hole ? 0.0f : z;
-                row_holes += hole;
-            }
+        const float* row = float_rows ? depth.row<float>(r) : p.out.data() + p.index(r, 0);
+        if (!float_rows) {
+            // The readings as the floats the copy keeps, marked in place: a reading too small for
+            // a float is a hole, as in the float rows.
+            float* o = p.out.data() + p.index(r, 0);
+            for (int c = 0; c < p.cols; ++c) o[c] = static_cast<float>(depth.at(r, c));
         }
-        if (row_holes == 0) continue;
-        p.row_has_hole[static_cast<std::size_t>(r)] = 1;
+        const int row_holes = copy_row_marking_holes(row, p, r);
+        p.row_has_hole[static_cast<std::size_t>(r)] = row_holes > 0 ? 1 : 0;
         holes += row_holes;
-        // A hole's copy is 0 and a reading's never is (has_reading: above 0).
-        std::uint8_t* h = p.hole.data() + p.index(r, 0);
-        unsigned char* column_has_hole = p.column_has_hole.data();
-        for (int c = 0; c < p.cols; ++c) {
-            const auto open = static_cast<std::uint8_t>(o[c] > 0.0f ? 0 : HolePlanes::kOpen);
-            h[c] = open;
-            column_has_hole[c] |= open;
-        }
     }
     return holes;
 }

@@ -1,5 +1,6 @@
 // The AVX2 kernels against their scalar paths: the same bits, stage by stage and end to end.
 #include "graspfind/conditioning.hpp"
+#include "graspfind/depth.hpp"
 #include "graspfind/gradient.hpp"
 #include "graspfind/pipeline.hpp"
 #include "graspfind/score.hpp"
@@ -12,9 +13,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <iterator>
 #include <random>
 #include <string>
+#include <tuple>
 
 using namespace graspfind;
 
@@ -102,6 +106,49 @@ TEST(Simd, ScalarPathsGiveTheSameSmoothing) {
             EXPECT_NE(fast, depth) << cols << " cols, radius " << radius;
             EXPECT_EQ(std::memcmp(fast.data(), slow.data(), fast.size() * sizeof(float)), 0)
                 << cols << " cols, radius " << radius;
+        }
+    }
+}
+
+TEST(Simd, ScalarPathsAndDoubleDepthGiveTheSameHoleFilling) {
+    if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
+    // Readings with every kind of hole (0, NaN, infinities, negatives, 1e30 and a float under
+    // it): rows with none, rows with a few and rows of mostly holes; widths that leave the kernel
+    // a tail. The AVX2 copy, the scalar one and the double view's (marked in place on the copy)
+    // fill the same pixels with the same bits.
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    const float kinds[] = {0.0f, std::nanf(""), INFINITY, -INFINITY, -0.5f, 1e30f, std::nextafter(1e30f, 0.0f)};
+    for (const int cols : {8, 61, 203}) {
+        const int rows = 45;
+        std::vector<float> depth(static_cast<std::size_t>(rows * cols));
+        int holes = 0;
+        for (int r = 0; r < rows; ++r) {
+            const float share = r < 15 ? 0.0f : r < 30 ? 0.05f : 0.6f;
+            for (int c = 0; c < cols; ++c) {
+                float& z = depth[static_cast<std::size_t>(r * cols + c)];
+                z = 0.5f + 1e-3f * static_cast<float>(c % 17) + 1e-4f * static_cast<float>(r);
+                if (uniform(rng) < share) {
+                    z = kinds[static_cast<std::size_t>(rng() % std::size(kinds))];
+                    holes += has_reading(z) ? 0 : 1;
+                }
+            }
+        }
+        const std::vector<double> as_double(depth.begin(), depth.end());
+        HoleScratch scratch;
+        std::vector<float> fast, slow, from_double;
+        const FilledHoles f = fill_holes(view_of(depth, rows, cols), fast, scratch);
+        const FilledHoles s = scalar([&] { return fill_holes(view_of(depth, rows, cols), slow, scratch); });
+        const FilledHoles d = fill_holes(view_of(as_double, rows, cols), from_double, scratch);
+        EXPECT_EQ(f.holes, holes) << cols << " cols";
+        EXPECT_GT(f.filled, 0) << cols << " cols";
+        for (const auto& [other, filled, what] :
+             {std::tuple{&slow, s, "scalar"}, std::tuple{&from_double, d, "double view"}}) {
+            EXPECT_EQ(filled.holes, f.holes) << what << ", " << cols << " cols";
+            EXPECT_EQ(filled.filled, f.filled) << what << ", " << cols << " cols";
+            ASSERT_EQ(other->size(), fast.size()) << what;
+            EXPECT_EQ(std::memcmp(other->data(), fast.data(), fast.size() * sizeof(float)), 0)
+                << what << ", " << cols << " cols";
         }
     }
 }
