@@ -395,8 +395,11 @@ void smooth_away_from_edges(std::vector<float>& depth, int rows, int cols, const
     const auto convert = [&](int r) {
         std::int32_t* __restrict units = units_of(r);
         const float* __restrict row = z + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
-        int holes = 0;
-        for (int c = 0; c < cols; ++c) {
+        int holes = 0, c = 0;
+#ifdef GRASPFIND_AVX2
+        if (avx2_enabled()) c = kernels::units_row_avx2(row, units, cols, per_metre, most, holes);
+#endif
+        for (; c < cols; ++c) {
             // A hole, and anything under half a unit or NaN (std::max(0, NaN) is 0), is 0 units,
             // and the count reads the same. No branch, so that it vectorises.
             const float v = std::max(0.0f, std::min(row[c] * per_metre + 0.5f, most));

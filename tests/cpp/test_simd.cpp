@@ -78,7 +78,9 @@ TEST(Simd, ScalarPathsGiveTheSameSmoothing) {
     if (!avx2_enabled()) GTEST_SKIP() << "no AVX2 here: only the scalar paths run";
     // Noisy readings with holes: rows with none (every window full), with a few (windows full
     // and counted in one block of eight), and a hole in every other pixel; widths that leave the
-    // kernel a tail, and the default radius beside two others.
+    // kernel a tail, and the default radius beside two others. Among the holes, readings whose
+    // units are clamped: beyond an int32 window sum's reach, under half a unit (counted as
+    // holes) and NaN (which fill_holes leaves none of: 0 units).
     std::mt19937 rng(17);
     std::normal_distribution<float> noise(0.0f, 0.002f);
     std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
@@ -89,8 +91,17 @@ TEST(Simd, ScalarPathsGiveTheSameSmoothing) {
             for (int r = 0; r < rows; ++r) {
                 const float holes = r < 30 ? 0.0f : r < 60 ? 0.03f : 0.5f;
                 for (int c = 0; c < cols; ++c) {
-                    depth[static_cast<std::size_t>(r * cols + c)] =
-                        uniform(rng) < holes ? 0.0f : 0.6f + 1e-4f * static_cast<float>(c) + noise(rng);
+                    // Of the holes, half are 0, and the rest each of the odd readings alike.
+                    const float odd[] = {1e29f, 2e3f, 3e-6f, std::nanf("")};
+                    const float u = uniform(rng);
+                    float& z = depth[static_cast<std::size_t>(r * cols + c)];
+                    if (u >= holes) {
+                        z = 0.6f + 1e-4f * static_cast<float>(c) + noise(rng);
+                    } else if (u < holes / 2) {
+                        z = 0.0f;
+                    } else {
+                        z = odd[std::min<std::size_t>(static_cast<std::size_t>((u / holes - 0.5f) * 8.0f), 3)];
+                    }
                 }
             }
             std::vector<int> edges;

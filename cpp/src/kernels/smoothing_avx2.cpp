@@ -8,6 +8,21 @@
 #ifdef GRASPFIND_AVX2
 namespace graspfind::kernels {
 
+int units_row_avx2(const float* row, std::int32_t* units, int cols, float per_metre, float most, int& holes) {
+    const __m256 scale = _mm256_set1_ps(per_metre), half = _mm256_set1_ps(0.5f), top = _mm256_set1_ps(most);
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    int c = 0;
+    for (; c + 8 <= cols; c += 8) {
+        const __m256 x = _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(row + c), scale), half);
+        // _mm256_min_ps(a, b) is a < b ? a : b, b where either is NaN: so (most, x) is
+        // std::min(x, most), NaN kept, and (x, 0) std::max(0, x), NaN to 0.
+        const __m256 v = _mm256_max_ps(_mm256_min_ps(top, x), zero);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(units + c), _mm256_cvttps_epi32(v));
+        holes += __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(v, one, _CMP_LT_OQ))));
+    }
+    return c;
+}
+
 int move_column_sums_avx2(std::int32_t* sum, std::int32_t* count, const std::int32_t* entering,
                           const std::int32_t* leaving, int cols) {
     const __m256i zero = _mm256_setzero_si256();
