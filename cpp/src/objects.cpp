@@ -194,6 +194,10 @@ constexpr int kFloor = -2, kWall = -3, kInside = -4;
 
 }  // namespace
 
+bool ObjectRegions::runs_off_image(const Region& g) const {
+    return g.first_row == 0 || g.first_col == 0 || g.last_row + 1 == state_.rows || g.last_col + 1 == state_.cols;
+}
+
 template <class PixelFn>
 void ObjectRegions::for_each_pixel(const Region& g, PixelFn&& fn) const {
     const int cols = state_.cols;
@@ -217,9 +221,7 @@ void ObjectRegions::mark_outside(const Region& g) {
     // the frame. Everything off it is outside (the ARC bins' surround, one region along the
     // image's edges, took the holes in it for enclosed, and its pieces passed for a container's
     // contents).
-    const bool runs_off =
-        g.first_row == 0 || g.first_col == 0 || g.last_row + 1 == state_.rows || g.last_col + 1 == state_.cols;
-    if (runs_off) {
+    if (runs_off_image(g)) {
         outside_.setTo(2, outside_ == 0);
         return;
     }
@@ -293,7 +295,7 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
         floor_border += floor.in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m) ? 0 : 1;
     });
     if (outline_pixels_.empty() || 2 * floor_border > outline_pixels_.size()) return std::nullopt;
-    trace_outline();
+    trace_outline(runs_off_image(g));
     return floor;
 }
 
@@ -304,7 +306,16 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
 // the rim (their depths are the table's, their columns past the wall's), so the rim was contents, an
 // object, and was grasped. A wall's own border pixels (its rim's outer edge from above, the foot of
 // its outer face from the side) meet the rest of it without a step.
-void ObjectRegions::trace_outline() {
+// The ramp climbs from the table to the rim, so a chain goes on only towards the camera: one that
+// crossed a step and back ran along every depth edge that met the border (the near wall's rim at
+// fixed60, then round the silhouettes of the mug and the can behind it; a bottle leaning out over
+// the rim, then round the ducks it lay on), and what it reached became wall. Where the region runs
+// off the image (`across_any_step`), its outline goes on beyond the frame and what is wall there
+// is not known: the chain crosses steps either way, so that all that it joins is wall. That is a
+// ring of walls and the structure around a bin whose floor is the frame's support (the ARC frames:
+// its "floor", a plane through the walls' feet, is 1-2 cm over the support, and what stands beyond
+// the walls lies farther than a wall from that outline, and would pass for contents).
+void ObjectRegions::trace_outline(bool across_any_step) {
     const int cols = state_.cols;
     const auto mark = [&](int y, int x) -> std::uint8_t& {
         return outside_(y - outside_origin_.y, x - outside_origin_.x);
@@ -321,6 +332,7 @@ void ObjectRegions::trace_outline() {
         for (int y = std::max(0, r - 1); y <= std::min(state_.rows - 1, r + 1); ++y) {
             for (int x = std::max(0, c - 1); x <= std::min(cols - 1, c + 1); ++x) {
                 if (mark(y, x) != 1 || !across_step(r, c, y, x)) continue;
+                if (!across_any_step && !(depth_.at(y, x) < depth_.at(r, c))) continue;  // towards the camera
                 mark(y, x) = 3;
                 stack_.push_back(y * cols + x);
             }

@@ -259,6 +259,40 @@ TEST(ObjectRegions, AWallBesideAnInpaintedRampIsStillAWall) {
     }
 }
 
+// A bar leaning out over the bin's left wall (a bottle on its rim), 2 cm over the rim and on out
+// over the table, and a small box on the floor against its side. The bar's part over the table
+// touches the outside, so it is on the outline; the outline goes on across depth steps only
+// towards the camera, and nothing is nearer than the bar. A chain across steps either way ran from
+// the bar to the rim, its inner edge, the floor beside the bar, and along the bar's and the box's
+// silhouettes, and the box, within a wall's thickness of them on the plan, became wall.
+TEST(ObjectRegions, ABoxBesideABarLeaningOverTheRimIsNoWall) {
+    BinOnTable bin;
+    bin.boxes = {Box{170, 190, 40, 40}, Box{100, 172, 24, 24}};  // the second touches the bar
+    constexpr int kBarV0 = 140, kBarV1 = 160, kBarU0 = 12, kBarU1 = 200;
+    for (int v = kBarV0; v < kBarV1; ++v) {
+        for (int u = kBarU0; u < kBarU1; ++u) bin.frame.depth[static_cast<std::size_t>(v * bin.frame.cols + u)] = 0.49f;
+    }
+    for (int v = 160; v < 184; ++v) {  // the box's top, against the bar (ends at v = 160)
+        for (int u = 88; u < 112; ++u) {
+            bin.frame.depth[static_cast<std::size_t>(v * bin.frame.cols + u)] =
+                static_cast<float>(bin.floor_depth(u) - 0.04);
+        }
+    }
+    BinRegions regions(bin);
+    ASSERT_TRUE(regions.table.found);
+    ObjectRegions& objects = regions.objects;
+    const int box = objects.at(172, 100);
+    ASSERT_GT(box, 0);
+    EXPECT_FALSE(objects.fixture(box));
+    const int far_box = objects.at(190, 170);
+    ASSERT_GT(far_box, 0);
+    EXPECT_FALSE(objects.fixture(far_box));
+    EXPECT_NE(box, far_box);
+    const int rim = objects.at(100, BinOnTable::kU0 + 3);
+    ASSERT_GT(rim, 0);
+    EXPECT_TRUE(objects.fixture(rim));
+}
+
 // A container rests on the table, so its floor lies parallel to it but for a few degrees. A plane
 // tilted further inside walls (here 15 degrees) is no floor: the region stays whole, its boxes
 // with its walls, a fixture by its size. At 5 degrees it is still split. (Objects up to 30 cm

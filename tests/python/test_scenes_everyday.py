@@ -13,6 +13,7 @@ from grasp_masks import centres_on, on_mask
 from graspfind.sim import EVERYDAY_KINDS, FIXED_VIEWS, everyday_scene, grasp_pose_to_world, object_masks, project
 from graspfind.sim import objects as sim_objects
 from graspfind.sim.client import DirectClient
+from graspfind.trials import render_scene, scene_spec
 from test_noisy_grasps import centres_on_objects  # how many centres lie on an object's mask
 
 SEEDS = (0, 1, 2)
@@ -242,6 +243,23 @@ def test_every_object_in_the_bin_gets_candidates_where_it_leans_on_a_wall():
             if mask.sum() < 1500:
                 continue
             assert centres_on(mask, candidates) > 0, (seed, obj.name)
+
+
+@pytest.mark.parametrize(("index", "q", "least_px"), [(3, "fixed60", 1900), (7, "fixed60", 1900), (7, "qhigh", 1000)])
+def test_objects_beside_a_rim_or_under_a_bottle_leaning_on_it_are_no_wall(index, q, least_px):
+    # A bin's outline ran on across chains of depth steps, a step and back (session 23, for the
+    # inpainted ramp beside a wall): along the near wall's rim at fixed60 and round the mug, the
+    # bowl and the bottles behind it, and at qhigh from a bottle leaning out over the rim round
+    # the duck it lies on; all of it became wall. It now goes on only towards the camera, as the
+    # ramp climbs. Every object showing least_px pixels or more gets candidates on its mask.
+    # Before, none on scene 3's mug and scene 7's second bottle at fixed60, and on scene 7's first
+    # duck at qhigh. (The ARC frames' bins, whose region runs off the image, keep the old chain.)
+    frame = render_scene(scene_spec(index, 0, ("bin",)), q)
+    candidates = gf.find_candidates(frame.depth, None, camera=frame.intrinsics.to_camera())
+    masks = object_masks(frame)
+    for obj in frame.objects:
+        if masks[obj.body_id].sum() >= least_px:
+            assert centres_on(masks[obj.body_id], candidates) > 0, (index, q, obj.name)
 
 
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():

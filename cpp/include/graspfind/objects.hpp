@@ -129,7 +129,8 @@ private:
     double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
     void mark_outside(const Region& g);
-    void trace_outline();
+    void trace_outline(bool across_any_step);
+    bool runs_off_image(const Region& g) const;  // whether it reaches an edge of the image
     bool touches_outside(int r, int c) const;
     bool across_step(int r0, int c0, int r1, int c1) const;
     // 1 where both are readings more than max_step_m_ apart, else 0 (see across_step).
