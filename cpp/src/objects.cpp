@@ -306,15 +306,15 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
 // the rim (their depths are the table's, their columns past the wall's), so the rim was contents, an
 // object, and was grasped. A wall's own border pixels (its rim's outer edge from above, the foot of
 // its outer face from the side) meet the rest of it without a step.
-// The ramp climbs from the table to the rim, so a chain goes on only towards the camera: one that
-// crossed a step and back ran along every depth edge that met the border (the near wall's rim at
-// fixed60, then round the silhouettes of the mug and the can behind it; a bottle leaning out over
-// the rim, then round the ducks it lay on), and what it reached became wall. Where the region runs
-// off the image (`across_any_step`), its outline goes on beyond the frame and what is wall there
-// is not known: the chain crosses steps either way, so that all that it joins is wall. That is a
-// ring of walls and the structure around a bin whose floor is the frame's support (the ARC frames:
-// its "floor", a plane through the walls' feet, is 1-2 cm over the support, and what stands beyond
-// the walls lies farther than a wall from that outline, and would pass for contents).
+// The ramp climbs from the table to the rim, so a chain goes on only towards the camera. One that
+// crossed a step and back ran along every depth edge that met the border, and what it reached
+// became wall: at fixed60 the near wall's rim and the mug and the can behind it; from above, the
+// ducks under a bottle that leant out over the rim. Where the region runs off the image
+// (`across_any_step`), its outline goes on beyond the frame, and what is wall there is not known:
+// the chain crosses steps either way, so that all it joins is wall. That is a ring of walls and
+// the structure around a bin whose floor is the frame's support (the ARC frames: its "floor", a
+// plane through the walls' feet, is 1-2 cm over the support, and what stands beyond the walls
+// lies farther than a wall from that outline, and would pass for contents).
 void ObjectRegions::trace_outline(bool across_any_step) {
     const int cols = state_.cols;
     const auto mark = [&](int y, int x) -> std::uint8_t& {

@@ -262,9 +262,8 @@ TEST(ObjectRegions, AWallBesideAnInpaintedRampIsStillAWall) {
 // A bar leaning out over the bin's left wall (a bottle on its rim), 2 cm over the rim and on out
 // over the table, and a small box on the floor against its side. The bar's part over the table
 // touches the outside, so it is on the outline; the outline goes on across depth steps only
-// towards the camera, and nothing is nearer than the bar. A chain across steps either way ran from
-// the bar to the rim, its inner edge, the floor beside the bar, and along the bar's and the box's
-// silhouettes, and the box, within a wall's thickness of them on the plan, became wall.
+// towards the camera, and nothing is nearer than the bar. With a chain across steps either way
+// (from the bar to the rim, the floor beside it and on along the silhouettes), the box was wall.
 TEST(ObjectRegions, ABoxBesideABarLeaningOverTheRimIsNoWall) {
     BinOnTable bin;
     bin.boxes = {Box{170, 190, 40, 40}, Box{100, 172, 24, 24}};  // the second touches the bar
