@@ -176,14 +176,13 @@ int copy_marking_holes(const DepthView& depth, HolePlanes& p) {
     int holes = 0;
     const bool float_rows = depth.type == DepthType::float32 && depth.rows_contiguous();
     for (int r = 0; r < p.rows; ++r) {
-        const float* row = float_rows ? depth.row<float>(r) : p.out.data() + p.index(r, 0);
+        float* copy = p.out.data() + p.index(r, 0);
         if (!float_rows) {
             // The readings as the floats the copy keeps, marked in place: a reading too small for
             // a float is a hole, as in the float rows.
-            float* o = p.out.data() + p.index(r, 0);
-            for (int c = 0; c < p.cols; ++c) o[c] = static_cast<float>(depth.at(r, c));
+            for (int c = 0; c < p.cols; ++c) copy[c] = static_cast<float>(depth.at(r, c));
         }
-        const int row_holes = copy_row_marking_holes(row, p, r);
+        const int row_holes = copy_row_marking_holes(float_rows ? depth.row<float>(r) : copy, p, r);
         p.row_has_hole[static_cast<std::size_t>(r)] = row_holes > 0 ? 1 : 0;
         holes += row_holes;
     }
