@@ -248,10 +248,10 @@ def test_every_object_in_the_bin_gets_candidates_where_it_leans_on_a_wall():
 @pytest.mark.parametrize(("index", "q", "least_px"), [(3, "fixed60", 1900), (7, "fixed60", 1900), (7, "qhigh", 1000)])
 def test_objects_beside_a_rim_or_under_a_bottle_leaning_on_it_are_no_wall(index, q, least_px):
     # A bin's outline ran on across chains of depth steps, a step and back (session 23, for the
-    # inpainted ramp beside a wall): along the near wall's rim at fixed60 and round the mug, the
-    # bowl and the bottles behind it, and at qhigh from a bottle leaning out over the rim round
-    # the duck it lies on; all of it became wall. It now goes on only towards the camera, as the
-    # ramp climbs. Every object showing least_px pixels or more gets candidates on its mask.
+    # inpainted ramp beside a wall), and what it reached became wall: at fixed60 objects behind the
+    # near wall's rim, at qhigh the ducks under a bottle that leans out over the rim. It now goes
+    # on only towards the camera, as the ramp climbs. Every object showing least_px pixels or more
+    # gets candidates on its mask.
     # Before, none on scene 3's mug and scene 7's second bottle at fixed60, and on scene 7's first
     # duck at qhigh. (The ARC frames' bins, whose region runs off the image, keep the old chain.)
     frame = render_scene(scene_spec(index, 0, ("bin",)), q)
