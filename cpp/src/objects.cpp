@@ -63,6 +63,7 @@ void ObjectRegions::reset(const DepthView& depth, const RgbView& rgb, const Conf
     depth_ = depth;
     config_ = &config;
     camera_ = camera;
+    support_ = support;
     // Containers are split only under the foreground test, with a camera (3-D sizes and normals).
     support_normal_.reset();
     if (camera && !color) support_normal_ = support.normal(*camera);
@@ -217,14 +218,6 @@ void ObjectRegions::mark_outside(const Region& g) {
     outside_.create(g.last_row - g.first_row + 3, g.last_col - g.first_col + 3);
     outside_.setTo(0);
     for_each_pixel(g, [&](int y, int x) { outside_(y - outside_origin_.y, x - outside_origin_.x) = 1; });
-    // A region that runs off the image encloses nothing that is known: its outline goes on beyond
-    // the frame. Everything off it is outside (the ARC bins' surround, one region along the
-    // image's edges, took the holes in it for enclosed, and its pieces passed for a container's
-    // contents).
-    if (runs_off_image(g)) {
-        outside_.setTo(2, outside_ == 0);
-        return;
-    }
     cv::floodFill(outside_, cv::Point(0, 0), cv::Scalar(2), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
 }
 
@@ -274,20 +267,40 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
         }
     }
     if (samples_.size() < 3 || !((hi - lo).norm() > config_->max_object_size_m)) return std::nullopt;
+    // A container's floor lies inside its walls: its samples lie farther from the outside than half
+    // a wall (container_wall_m, halved for a rim seen aslant). The foot of a face on the outline is
+    // level with a floor too: on a real tabletop frame, a standing box joined to a seam between two
+    // tables, its foot 1-2 px from the table, was taken for the floor, and the box for a wall.
+    mark_outside(g);
+    not_outside_.create(outside_.size());
+    for (int r = 0; r < outside_.rows; ++r) {
+        for (int c = 0; c < outside_.cols; ++c) {
+            const bool outside =
+                outside_(r, c) == 2 && valid_depth(depth_.at(r + outside_origin_.y, c + outside_origin_.x));
+            not_outside_(r, c) = outside ? 0 : 255;
+        }
+    }
+    cv::distanceTransform(not_outside_, outside_distance_, cv::DIST_L2, cv::DIST_MASK_3);
+    const auto beside_the_outside = [&](const PlaneSample& s) {
+        const float px =
+            outside_distance_(static_cast<int>(s.v) - outside_origin_.y, static_cast<int>(s.u) - outside_origin_.x);
+        return px * s.z / camera_->fx < config_->container_wall_m / 2.0;
+    };
+    samples_.erase(std::remove_if(samples_.begin(), samples_.end(), beside_the_outside), samples_.end());
     // Only a plane parallel to the frame's support may be the floor: seen from the side, the near
     // wall's outer face holds more of the samples than the floor behind it, and would win.
-    const double least_cos = std::cos(kFloorTiltRad);  // asked of every draw: computed once
+    const double least_cos = std::cos(kFloorTiltRad);
     const auto parallel = [&](const SupportPlane& p) {
         const auto normal = p.normal(*camera_);
         return normal && std::abs(normal->dot(*support_normal_)) >= least_cos;
     };
-    const SupportPlane floor = fit_support_plane(samples_, step, config_->foreground_min_height_m / 2.0, parallel);
-    if (!parallel(floor)) return std::nullopt;  // not found, or its refit on all its inliers tilted
+    const SupportPlane floor =
+        fit_parallel_plane(samples_, step, support_, config_->foreground_min_height_m / 2.0, parallel);
+    if (!floor.found) return std::nullopt;
     // Enclosed: at most half of the region's border with the outside is floor. The border's
     // pixels are kept in outline_pixels_, from which trace_outline marks the outline that
     // mark_walls reads.
     std::size_t floor_border = 0;
-    mark_outside(g);
     outline_pixels_.clear();
     for_each_pixel(g, [&](int y, int x) {
         if (!touches_outside(y, x)) return;
@@ -295,7 +308,7 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
         floor_border += floor.in_front(x, y, depth_.at(y, x), config_->foreground_min_height_m) ? 0 : 1;
     });
     if (outline_pixels_.empty() || 2 * floor_border > outline_pixels_.size()) return std::nullopt;
-    trace_outline(runs_off_image(g));
+    trace_outline();
     return floor;
 }
 
@@ -309,13 +322,8 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
 // The ramp climbs from the table to the rim, so a chain goes on only towards the camera. One that
 // crossed a step and back ran along every depth edge that met the border, and what it reached
 // became wall: at fixed60 the near wall's rim and the mug and the can behind it; from above, the
-// ducks under a bottle that leant out over the rim. Where the region runs off the image
-// (`across_any_step`), its outline goes on beyond the frame, and what is wall there is not known:
-// the chain crosses steps either way, so that all it joins is wall. That is a ring of walls and
-// the structure around a bin whose floor is the frame's support (the ARC frames: its "floor", a
-// plane through the walls' feet, is 1-2 cm over the support, and what stands beyond the walls
-// lies farther than a wall from that outline, and would pass for contents).
-void ObjectRegions::trace_outline(bool across_any_step) {
+// ducks under a bottle that leant out over the rim.
+void ObjectRegions::trace_outline() {
     const int cols = state_.cols;
     const auto mark = [&](int y, int x) -> std::uint8_t& {
         return outside_(y - outside_origin_.y, x - outside_origin_.x);
@@ -332,7 +340,7 @@ void ObjectRegions::trace_outline(bool across_any_step) {
         for (int y = std::max(0, r - 1); y <= std::min(state_.rows - 1, r + 1); ++y) {
             for (int x = std::max(0, c - 1); x <= std::min(cols - 1, c + 1); ++x) {
                 if (mark(y, x) != 1 || !across_step(r, c, y, x)) continue;
-                if (!across_any_step && !(depth_.at(y, x) < depth_.at(r, c))) continue;  // towards the camera
+                if (!(depth_.at(y, x) < depth_.at(r, c))) continue;  // towards the camera
                 mark(y, x) = 3;
                 stack_.push_back(y * cols + x);
             }
@@ -343,6 +351,7 @@ void ObjectRegions::trace_outline(bool across_any_step) {
 bool ObjectRegions::split_container(int region) {
     if (!support_normal_) return false;
     const Region g = regions_[static_cast<std::size_t>(region)];
+    if (runs_off_image(g)) return false;  // its outline, and so what it encloses, is not known
     const auto floor = container_floor(g);
     if (!floor) return false;
     mark_walls(g, *floor, *floor->normal(*camera_));  // container_floor found the normal

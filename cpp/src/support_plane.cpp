@@ -94,6 +94,10 @@ Eigen::Vector3d refitted_quickly(const Eigen::Vector3d& p, const std::vector<Pla
     return solve.solve(atw);
 }
 
+SupportPlane as_plane(const Eigen::Vector3d& p) {
+    return SupportPlane{p[0], p[1], p[2], true};
+}
+
 // The samples by grid cell, for drawing neighbours: -1 where a cell has none.
 struct SampleGrid {
     int rows = 0, cols = 0;
@@ -141,9 +145,7 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
                                const std::function<bool(const SupportPlane&)>& admits) {
     SupportPlane plane;
     if (samples.size() < 3) return plane;
-    const auto admitted = [&](const Eigen::Vector3d& p) {
-        return !admits || admits(SupportPlane{p[0], p[1], p[2], true});
-    };
+    const auto admitted = [&](const Eigen::Vector3d& p) { return !admits || admits(as_plane(p)); };
 
     const SampleGrid grid(samples, step);
     std::mt19937 rng(20261214u);    // fixed: the same frame always gives the same plane
@@ -202,6 +204,69 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
     plane.c = refined[2];
     plane.found = true;
     return plane;
+}
+
+SupportPlane fit_parallel_plane(const std::vector<PlaneSample>& samples, int step, const SupportPlane& reference,
+                                double tolerance_m, const std::function<bool(const SupportPlane&)>& admits) {
+    if (!reference.found || samples.empty()) return SupportPlane{};
+    // Whether p's inliers spread off a line: a floor is a surface, but a line of samples at one
+    // height (a table's seam, the foot of a box's face seen from the side) lies on a plane parallel
+    // to the table too, and a plane through one sample at the reference's normal takes it. A line's
+    // samples lie within half a grid cell of it, a spread across it of at most step / sqrt(12)
+    // (0.29 step); two rows of samples spread 0.5 step.
+    const auto spreads_off_a_line = [&](const Eigen::Vector3d& p) {
+        Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+        Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
+        double n = 0.0;
+        for (const PlaneSample& s : samples) {
+            if (side_of(p, s, tolerance_m) != Side::on) continue;
+            const Eigen::Vector2d x(s.u, s.v);
+            sum += x;
+            outer.noalias() += x * x.transpose();
+            n += 1.0;
+        }
+        const Eigen::Vector2d mean = sum / n;
+        const Eigen::Matrix2d covariance = outer / n - mean * mean.transpose();
+        const double least =
+            Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(covariance, Eigen::EigenvaluesOnly).eigenvalues()[0];
+        return least >= (step / 3.0) * (step / 3.0);
+    };
+    // A plane parallel to the reference is the reference's (a, b, c) scaled: 1 / z scales with
+    // the inverse of the plane's distance from the camera along the same normal.
+    const Eigen::Vector3d parallel(reference.a, reference.b, reference.c);
+    std::vector<bool> on_a_plane_tried(samples.size(), false);
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
+    Tally best_tally;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (on_a_plane_tried[i]) continue;  // its plane lies within the tolerance of one tried
+        const PlaneSample& s = samples[i];
+        const double w_reference = parallel[0] * s.u + parallel[1] * s.v + parallel[2];
+        if (!(w_reference > 0.0)) continue;  // its ray meets the reference behind the camera
+        const Eigen::Vector3d p = parallel * (s.w / w_reference);
+        Tally t;
+        for (std::size_t j = 0; j < samples.size(); ++j) {
+            const Side side = side_of(p, samples[j], tolerance_m);
+            if (side == Side::on) on_a_plane_tried[j] = true;
+            t.on += side == Side::on ? 1 : 0;
+            t.behind += side == Side::behind ? 1 : 0;
+        }
+        if (t.on <= best_tally.on || !t.may_support() || !spreads_off_a_line(p)) continue;
+        // Its inliers' own plane must be admitted too: across a floor that tilts too far (15 degrees
+        // from the table), the parallel plane's inliers are a band, whose own plane tilts as the floor.
+        if (admits && !admits(as_plane(refitted(p, samples, t.on, tolerance_m)))) continue;
+        best = p;
+        best_tally = t;
+    }
+    if (best_tally.on < 3) return SupportPlane{};
+    // Each refit holds more samples than the plane before it, so this ends.
+    for (;;) {
+        const Eigen::Vector3d q = refitted(best, samples, best_tally.on, tolerance_m);
+        const Tally t = tally(q, samples, tolerance_m, best_tally.on);
+        if (t.on <= best_tally.on || !t.may_support() || (admits && !admits(as_plane(q)))) break;
+        best = q;
+        best_tally = t;
+    }
+    return as_plane(best);
 }
 
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m,

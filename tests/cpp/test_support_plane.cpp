@@ -166,6 +166,75 @@ TEST(FitSupportPlane, FindsNoneInFewerThanThreeSamples) {
     EXPECT_FALSE(fit_support_plane(std::vector<PlaneSample>{{1, 1, 2, 0.5}, {5, 1, 2, 0.5}}, 4, 0.005).found);
 }
 
+// Samples on fit_support_plane's grid (step 10 px, frontal camera) of depth z(u, v).
+std::vector<PlaneSample> grid_samples(int rows, int cols, const std::function<double(int, int)>& z) {
+    std::vector<PlaneSample> samples;
+    for (int v = 5; v < rows; v += 10) {
+        for (int u = 5; u < cols; u += 10) {
+            const double d = z(u, v);
+            samples.push_back({static_cast<double>(u), static_cast<double>(v), 1.0 / d, d});
+        }
+    }
+    return samples;
+}
+
+// A bin's floor seen past its near wall from a low camera shows on a few of its samples: here 4 x 3
+// of 300 (4%), the rest walls and objects at heights of 3-40 cm in front of it. A draw of three
+// anywhere comes up on it once in 15,600, and fit_support_plane (admitting planes within 10
+// degrees of the table) misses it here; a plane through each sample at the table's normal finds
+// it, at the table's tilt.
+TEST(FitParallelPlane, FindsAFloorThatShowsOnAFewPercentOfTheSamples) {
+    const SupportPlane table{2e-4, -1e-4, 1.0 / kTableM - 0.02, true};  // tilted: the floor follows it
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> height(0.03, 0.4);
+    std::vector<double> in_front(300);
+    for (double& h : in_front) h = height(rng);
+    const auto z = [&](int u, int v) {
+        const double floor = table.depth_at(u, v) - 0.01;
+        const bool on_floor = u >= 100 && u < 140 && v >= 60 && v < 90;
+        return on_floor ? floor : floor - in_front[static_cast<std::size_t>((v / 10) * 20 + u / 10)];
+    };
+    const std::vector<PlaneSample> samples = grid_samples(150, 200, z);
+    ASSERT_EQ(samples.size(), 300u);
+    const SupportPlane floor = fit_parallel_plane(samples, 10, table, 0.005);
+    ASSERT_TRUE(floor.found);
+    for (const auto& [u, v] : {std::pair{5, 5}, std::pair{115, 75}, std::pair{195, 145}})
+        EXPECT_NEAR(floor.depth_at(u, v), table.depth_at(u, v) - 0.01, 1e-4) << u << ", " << v;
+}
+
+// A line of samples at one height, in front of nothing (a seam between two tables, the foot of a
+// box's face seen from the side), lies on a plane parallel to the table but is no surface: its
+// samples do not spread off the line, and it is no floor. A patch of 2 x 2 samples beside it is.
+TEST(FitParallelPlane, TakesNoLineOfSamplesAtOneHeightForAFloor) {
+    const SupportPlane table{0.0, 0.0, 1.0 / kTableM, true};
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> height(0.03, 0.3);  // no band of them holds as many as a line
+    std::vector<double> in_front(200);
+    for (double& h : in_front) h = height(rng);
+    const std::function<bool(int, int)> lines[] = {[](int u, int v) { return u == v; },
+                                                   [](int u, int v) { return u >= 20 && u < 180 && v < 10; }};
+    for (const auto& on_line : lines) {
+        for (const bool with_patch : {false, true}) {
+            const auto z = [&](int u, int v) {
+                if (on_line(u, v)) return kTableM - 0.02;
+                if (with_patch && u >= 140 && u < 160 && v >= 20 && v < 40) return kTableM - 0.01;
+                return kTableM - in_front[static_cast<std::size_t>((v / 10) * 20 + u / 10)];  // in front of both
+            };
+            const SupportPlane floor = fit_parallel_plane(grid_samples(100, 200, z), 10, table, 0.005);
+            EXPECT_EQ(floor.found, with_patch);
+            if (with_patch && floor.found) {
+                EXPECT_NEAR(floor.depth_at(150, 30), kTableM - 0.01, 1e-6);
+            }
+        }
+    }
+}
+
+TEST(FitParallelPlane, FindsNoneWithoutAReference) {
+    const auto samples = grid_samples(40, 40, [](int, int) { return kTableM; });
+    EXPECT_FALSE(fit_parallel_plane(samples, 10, SupportPlane{}, 0.005).found);
+    EXPECT_TRUE(fit_parallel_plane(samples, 10, SupportPlane{0.0, 0.0, 1.0 / kTableM, true}, 0.005).found);
+}
+
 // The bin, its walls and its boxes stand in front of the table as one region larger than an object.
 // Split by its floor, the boxes are objects and the walls fixtures.
 TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
@@ -199,6 +268,33 @@ TEST(ObjectRegions, SplitABinOnTheTableByItsFloorIntoItsObjectsAndItsWalls) {
     }
     EXPECT_NE(box_region[0], box_region[1]);
     EXPECT_NE(box_region[1], box_region[2]);
+}
+
+// The same bin with the image cut through it (its left 250 of 380 columns): the region runs off the
+// image, so its outline goes on beyond the frame and what it encloses is not known. It is no
+// container: its floor is not taken off the objects, nor its walls made fixtures; it is split at its
+// steps as any region. (A ring of walls around a bin's floor that is the frame's support, on the ARC
+// frames, passed for a container whose "floor" was the walls' feet, and pieces of the structure
+// beyond the walls passed for its contents.)
+TEST(ObjectRegions, ARegionThatRunsOffTheImageIsNoContainer) {
+    const BinOnTable bin;
+    constexpr int kCols = 250;
+    const Frame cut(bin.frame.rows, kCols, [&](int u, int v) { return bin.depth(u, v); });
+    const DepthView depth = cut.view();
+    Config config;
+    config.max_object_size_m = 0.3;  // what is left of the bin is 0.38 m across: larger than an object
+    const SupportPlane table = fit_support_plane(depth, config.foreground_min_height_m / 2.0);
+    ASSERT_TRUE(table.found);
+    const RgbView no_rgb;
+    ObjectRegions objects;
+    objects.reset(depth, no_rgb, config, table, bin.camera());
+    const Box& b = bin.boxes[0];
+    const int box = objects.at(static_cast<int>(b.v), static_cast<int>(b.u));
+    const int wall = objects.at(BinOnTable::kV0 + 2, BinOnTable::kU0 + 100);
+    ASSERT_GT(box, 0);
+    ASSERT_GT(wall, 0);
+    EXPECT_FALSE(objects.fixture(wall));
+    EXPECT_GT(objects.at(BinOnTable::kV0 + 60, BinOnTable::kU0 + 30), 0);  // its floor
 }
 
 // A floor as high as foreground_min_height_m above the table (the simulated bins': 10 mm) under a

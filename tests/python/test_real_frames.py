@@ -120,20 +120,22 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
     assert on >= 0.95 * len(grasps), f"{on} of {len(grasps)} on the object"
 
 
-# No rule is in pixels of one camera: the same frames at 0.75 and 2 times their resolution (480 x
-# 360 and 1280 x 960) still put 95% of their grasps on an object (all of them, measured). At 0.5
-# times, 320 x 240, they do not: the second ARC bin's grasps lie on its walls (README, "Other
-# resolutions").
-@pytest.mark.parametrize("scale", [0.75, 2.0])
+# No rule is in pixels of one camera: the same frames at 0.5, 0.75 and 2 times their resolution
+# (320 x 240, 480 x 360 and 1280 x 960) still put 95% of their grasps on an object (all of them,
+# measured), and at least nine of the ten tabletop frames get one (the issue's 90%; the white bowl
+# gets none at 0.5 and 0.75). A box standing on a real table, joined to the seam between two
+# tables, once lost its grasps at 0.5 and 0.75: its foot, level with a floor, was taken for one.
+@pytest.mark.parametrize("scale", [0.5, 0.75, 2.0])
 def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
-    grasps_on, grasps_all = 0, 0
+    grasps_on, grasps_all, tabletop_with_grasps = 0, 0, 0
     for name in TABLETOP + BIN:
         depth, _, camera, mask = load(name)
         depth, mask, camera = resampled(depth, mask, camera, scale)
         grasps = gf.find_grasp(depth, None, camera=camera)
         grasps_on += centres_on(mask, grasps)
         grasps_all += len(grasps)
-    assert grasps_all >= 2 * len(TABLETOP)
+        tabletop_with_grasps += bool(grasps) and name in TABLETOP
+    assert tabletop_with_grasps >= 0.9 * len(TABLETOP), f"{tabletop_with_grasps} of {len(TABLETOP)} tabletop frames"
     assert grasps_on >= 0.95 * grasps_all, f"{grasps_on} of {grasps_all} on the objects"
 
 

@@ -253,13 +253,30 @@ def test_objects_beside_a_rim_or_under_a_bottle_leaning_on_it_are_no_wall(index,
     # on only towards the camera, as the ramp climbs. Every object showing least_px pixels or more
     # gets candidates on its mask.
     # Before, none on scene 3's mug and scene 7's second bottle at fixed60, and on scene 7's first
-    # duck at qhigh. (The ARC frames' bins, whose region runs off the image, keep the old chain.)
+    # duck at qhigh. (The ARC frames' rings of walls, whose region runs off the image, are no
+    # container since session 26.)
     frame = render_scene(scene_spec(index, 0, ("bin",)), q)
     candidates = gf.find_candidates(frame.depth, None, camera=frame.intrinsics.to_camera())
     masks = object_masks(frame)
     for obj in frame.objects:
         if masks[obj.body_id].sum() >= least_px:
             assert centres_on(masks[obj.body_id], candidates) > 0, (index, q, obj.name)
+
+
+@pytest.mark.parametrize("index", [0, 2, 4, 10])
+def test_no_grasp_lies_across_a_bins_walls_seen_from_60_degrees(index):
+    # From 60 degrees off vertical the near wall hides most of the bin's floor: it showed on 6-11
+    # of the bin's 131-139 grid samples, and the floor fit's 200 draws of three found it only by
+    # luck. Where they did not, the bin stayed one region, smaller than max_object_size_m at the
+    # candidates' depth, and grasps 9-10 mm wide lay across its walls (scene 2: all six top grasps).
+    # The floor is now fitted through every sample at the table's normal (fit_parallel_plane), and
+    # every grasp's centre lies on an object.
+    frame = render_scene(scene_spec(index, 0, ("bin",)), "fixed60")
+    grasps = gf.find_grasp(frame.depth, None, camera=frame.intrinsics.to_camera(), n_best=2 * len(frame.objects))
+    masks = object_masks(frame)
+    assert grasps
+    off = [g.center for g in grasps if not any(on_mask(masks[o.body_id], g) for o in frame.objects)]
+    assert not off, (index, off)
 
 
 def test_find_grasp_returns_grasps_on_objects_seen_from_70_degrees():

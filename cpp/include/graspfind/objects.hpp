@@ -82,16 +82,19 @@ private:
 // object stays whole where a piece of it is larger than an object too (a bin's walls, a shelf).
 //
 // A container (split_container): with a camera and the foreground test, a region larger than
-// max_object_size_m across (in 3-D) that holds its own support is split by it. Objects in a bin
-// rest on its floor, not on the table: the bin, its walls and its objects form one region in
-// front of the table. Its floor is the support that fit_support_plane's rule finds among the
-// region's grid samples, of the planes parallel to the frame's support (within 10 degrees; seen
-// from the side, a near wall's outer face holds more samples than the floor), where the region
-// encloses it: at most half of the region's border with the outside (valid pixels off
-// the mask) is floor. A slab's top, or a sagging floor that bulges in front of the plane fitted to
-// it, runs out to that border; a bin's floor ends at its walls. The floor's pixels are then off
-// the objects, and what stands in front of it splits into pieces: those on the region's border
-// are the container's walls and rims (fixture() is true), the others its objects.
+// max_object_size_m across (in 3-D), wholly in the image, that holds its own support is split by
+// it. Objects in a bin rest on its floor, not on the table: the bin, its walls and its objects
+// form one region in front of the table. Its floor is the support that fit_parallel_plane's rule
+// finds among the region's grid samples farther than half a wall from the outside, of the planes
+// parallel to the frame's support (within 10 degrees once refitted; seen from the side, a near
+// wall's outer face holds more samples than the floor), where the region encloses it: at most half
+// of the region's border with the outside (valid pixels off the mask) is floor. A slab's top, or a
+// sagging floor that bulges in front of the plane fitted to it, runs out to that border; a bin's
+// floor ends at its walls. The floor's pixels are then off the objects, and what stands in front of
+// it splits into pieces: those on the region's border are the container's walls and rims
+// (fixture() is true), the others its objects. A region that runs off the image encloses nothing
+// that is known, its outline going on beyond the frame: it is no container. That is the ring of
+// walls and the structure around a bin whose floor is the frame's support (the ARC frames).
 class ObjectRegions {
 public:
     //! A new frame. The images, config and plane must outlive the questions (see ObjectMask).
@@ -129,7 +132,7 @@ private:
     double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
     void mark_outside(const Region& g);
-    void trace_outline(bool across_any_step);
+    void trace_outline();
     bool runs_off_image(const Region& g) const;  // whether it reaches an edge of the image
     bool touches_outside(int r, int c) const;
     bool across_step(int r0, int c0, int r1, int c1) const;
@@ -150,6 +153,7 @@ private:
     DepthView depth_;
     const Config* config_ = nullptr;
     std::optional<Camera> camera_;
+    SupportPlane support_;                           // the frame's support
     std::optional<Eigen::Vector3d> support_normal_;  // the frame's support, in the camera frame
     cv::Mat1i state_;                   // 0 not yet asked, -1 off the mask, else the region (see split_container)
     std::vector<int> off_mask_;         // pixels whose state is -1, and
@@ -169,6 +173,8 @@ private:
     std::vector<int> outline_pixels_;       // a container's pixels that touch the outside
     cv::Mat1b outside_;                     // a region's padded box: 1 the region, 2 outside it, 3 its outline
     cv::Point outside_origin_;              // the image pixel of outside_'s (0, 0)
+    cv::Mat1b not_outside_;                 // outside_'s box: 0 on the outside's pixels with a reading
+    cv::Mat1f outside_distance_;            // pixels from the nearest of them
     cv::Mat1b plan_raster_;                 // 0 where the outer edge lies, else 255
     cv::Mat1f plan_distance_;               // cells from the outer edge
 };
