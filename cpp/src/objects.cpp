@@ -244,6 +244,30 @@ bool ObjectRegions::touches_outside(int r, int c) const {
 // objects and were grasped (at 640 x 480 the fit had found a wall, by the luck of its samples).
 constexpr double kFloorTiltRad = 10.0 * M_PI / 180.0;
 
+// Marks in interior_ which of samples_ lie farther from the outside (mark_outside's, with a
+// reading) than half a wall: container_wall_m, halved for a rim seen aslant. A container's floor
+// lies inside its walls, so 3 of its samples do; others may lie on the outline (from the side,
+// the foot of the near wall's outer face is level with the floor). On a real tabletop frame, a
+// standing box joined to a seam between two tables, four samples on the box's foot (1-2 px from
+// the table, an L along two faces) passed for a floor, and the box for a wall.
+void ObjectRegions::mark_interior_samples() {
+    not_outside_.create(outside_.size());
+    for (int r = 0; r < outside_.rows; ++r) {
+        for (int c = 0; c < outside_.cols; ++c) {
+            const bool outside =
+                outside_(r, c) == 2 && valid_depth(depth_.at(r + outside_origin_.y, c + outside_origin_.x));
+            not_outside_(r, c) = outside ? 0 : 255;
+        }
+    }
+    cv::distanceTransform(not_outside_, outside_distance_, cv::DIST_L2, cv::DIST_MASK_3);
+    interior_.clear();
+    for (const PlaneSample& s : samples_) {
+        const float px =
+            outside_distance_(static_cast<int>(s.v) - outside_origin_.y, static_cast<int>(s.u) - outside_origin_.x);
+        interior_.push_back(px * s.z / camera_->fx >= config_->container_wall_m / 2.0);
+    }
+}
+
 // The region's floor (see the class comment), or none.
 std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
     // Its grid samples (the frame's support's grid) and their 3-D bounding box.
@@ -267,35 +291,23 @@ std::optional<SupportPlane> ObjectRegions::container_floor(const Region& g) {
         }
     }
     if (samples_.size() < 3 || !((hi - lo).norm() > config_->max_object_size_m)) return std::nullopt;
-    // A container's floor lies inside its walls: its samples lie farther from the outside than half
-    // a wall (container_wall_m, halved for a rim seen aslant). The foot of a face on the outline is
-    // level with a floor too: on a real tabletop frame, a standing box joined to a seam between two
-    // tables, its foot 1-2 px from the table, was taken for the floor, and the box for a wall.
-    mark_outside(g);
-    not_outside_.create(outside_.size());
-    for (int r = 0; r < outside_.rows; ++r) {
-        for (int c = 0; c < outside_.cols; ++c) {
-            const bool outside =
-                outside_(r, c) == 2 && valid_depth(depth_.at(r + outside_origin_.y, c + outside_origin_.x));
-            not_outside_(r, c) = outside ? 0 : 255;
-        }
-    }
-    cv::distanceTransform(not_outside_, outside_distance_, cv::DIST_L2, cv::DIST_MASK_3);
-    const auto beside_the_outside = [&](const PlaneSample& s) {
-        const float px =
-            outside_distance_(static_cast<int>(s.v) - outside_origin_.y, static_cast<int>(s.u) - outside_origin_.x);
-        return px * s.z / camera_->fx < config_->container_wall_m / 2.0;
-    };
-    samples_.erase(std::remove_if(samples_.begin(), samples_.end(), beside_the_outside), samples_.end());
     // Only a plane parallel to the frame's support may be the floor: seen from the side, the near
     // wall's outer face holds more of the samples than the floor behind it, and would win.
-    const double least_cos = std::cos(kFloorTiltRad);
+    const double least_cos = std::cos(kFloorTiltRad);  // asked of every draw: computed once
     const auto parallel = [&](const SupportPlane& p) {
         const auto normal = p.normal(*camera_);
         return normal && std::abs(normal->dot(*support_normal_)) >= least_cos;
     };
-    const SupportPlane floor =
-        fit_parallel_plane(samples_, step, support_, config_->foreground_min_height_m / 2.0, parallel);
+    // First the draws of three, which take a floor at any tilt within kFloorTiltRad. Where they find
+    // none, the plane through each sample parallel to the support: from 60 degrees off vertical the
+    // floor shows on a few percent of the samples, which the draws found only by luck.
+    const double tolerance_m = config_->foreground_min_height_m / 2.0;
+    SupportPlane floor = fit_support_plane(samples_, step, tolerance_m, parallel);
+    mark_outside(g);
+    if (!parallel(floor)) {
+        mark_interior_samples();
+        floor = fit_parallel_plane(samples_, step, support_, tolerance_m, parallel, interior_);
+    }
     if (!floor.found) return std::nullopt;
     // Enclosed: at most half of the region's border with the outside is floor. The border's
     // pixels are kept in outline_pixels_, from which trace_outline marks the outline that

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 namespace graspfind {
@@ -207,24 +208,32 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
 }
 
 SupportPlane fit_parallel_plane(const std::vector<PlaneSample>& samples, int step, const SupportPlane& reference,
-                                double tolerance_m, const std::function<bool(const SupportPlane&)>& admits) {
+                                double tolerance_m, const std::function<bool(const SupportPlane&)>& admits,
+                                const std::vector<bool>& interior) {
     if (!reference.found || samples.empty()) return SupportPlane{};
-    // Whether p's inliers spread off a line: a floor is a surface, but a line of samples at one
-    // height (a table's seam, the foot of a box's face seen from the side) lies on a plane parallel
-    // to the table too, and a plane through one sample at the reference's normal takes it. A line's
-    // samples lie within half a grid cell of it, a spread across it of at most step / sqrt(12)
-    // (0.29 step); two rows of samples spread 0.5 step.
-    const auto spreads_off_a_line = [&](const Eigen::Vector3d& p) {
+    if (!interior.empty() && interior.size() != samples.size()) {
+        throw std::invalid_argument("interior: one flag a sample");
+    }
+    // Whether p's inliers are a surface: 3 of them interior, and spread off a line. A line of
+    // samples at one height (a table's seam, the foot of a box's face seen from the side) lies on a
+    // plane parallel to the table too, and a plane through one sample at the reference's normal
+    // takes it. A line's samples lie within half a grid cell of it, a spread across it of at most
+    // step / sqrt(12) (0.29 step); two rows of samples spread 0.5 step.
+    const auto a_surface = [&](const Eigen::Vector3d& p) {
         Eigen::Vector2d sum = Eigen::Vector2d::Zero();
         Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
         double n = 0.0;
-        for (const PlaneSample& s : samples) {
+        int inside = 0;
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+            const PlaneSample& s = samples[i];
             if (side_of(p, s, tolerance_m) != Side::on) continue;
             const Eigen::Vector2d x(s.u, s.v);
             sum += x;
             outer.noalias() += x * x.transpose();
             n += 1.0;
+            inside += interior.empty() || interior[i] ? 1 : 0;
         }
+        if (inside < 3) return false;
         const Eigen::Vector2d mean = sum / n;
         const Eigen::Matrix2d covariance = outer / n - mean * mean.transpose();
         const double least =
@@ -250,7 +259,7 @@ SupportPlane fit_parallel_plane(const std::vector<PlaneSample>& samples, int ste
             t.on += side == Side::on ? 1 : 0;
             t.behind += side == Side::behind ? 1 : 0;
         }
-        if (t.on <= best_tally.on || !t.may_support() || !spreads_off_a_line(p)) continue;
+        if (t.on <= best_tally.on || !t.may_support() || !a_surface(p)) continue;
         // Its inliers' own plane must be admitted too: across a floor that tilts too far (15 degrees
         // from the table), the parallel plane's inliers are a band, whose own plane tilts as the floor.
         if (admits && !admits(as_plane(refitted(p, samples, t.on, tolerance_m)))) continue;

@@ -229,6 +229,25 @@ TEST(FitParallelPlane, TakesNoLineOfSamplesAtOneHeightForAFloor) {
     }
 }
 
+// A box's foot seen from the side, an L along two faces at one height, spreads off a line, but all
+// of it lies on the region's outline: with those samples not interior it is no floor; flagged
+// interior, it is taken. The flags are one a sample.
+TEST(FitParallelPlane, TakesAFloorOnlyWithThreeInteriorInliers) {
+    const SupportPlane table{0.0, 0.0, 1.0 / kTableM, true};
+    const auto on_foot = [](int u, int v) { return (v == 45 && u >= 45 && u < 150) || (u == 145 && v >= 45); };
+    const auto z = [&](int u, int v) { return on_foot(u, v) ? kTableM - 0.01 : kTableM - 0.05 - 0.002 * (u / 10); };
+    const std::vector<PlaneSample> samples = grid_samples(100, 200, z);
+    std::vector<bool> interior(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        interior[i] = !on_foot(static_cast<int>(samples[i].u), static_cast<int>(samples[i].v));
+    }
+    EXPECT_FALSE(fit_parallel_plane(samples, 10, table, 0.001, {}, interior).found);
+    const SupportPlane foot = fit_parallel_plane(samples, 10, table, 0.001);
+    ASSERT_TRUE(foot.found);
+    EXPECT_NEAR(foot.depth_at(45, 45), kTableM - 0.01, 1e-6);
+    EXPECT_THROW(fit_parallel_plane(samples, 10, table, 0.001, {}, std::vector<bool>(3, true)), std::invalid_argument);
+}
+
 TEST(FitParallelPlane, FindsNoneWithoutAReference) {
     const auto samples = grid_samples(40, 40, [](int, int) { return kTableM; });
     EXPECT_FALSE(fit_parallel_plane(samples, 10, SupportPlane{}, 0.005).found);

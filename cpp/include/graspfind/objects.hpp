@@ -84,13 +84,14 @@ private:
 // A container (split_container): with a camera and the foreground test, a region larger than
 // max_object_size_m across (in 3-D), wholly in the image, that holds its own support is split by
 // it. Objects in a bin rest on its floor, not on the table: the bin, its walls and its objects
-// form one region in front of the table. Its floor is the support that fit_parallel_plane's rule
-// finds among the region's grid samples farther than half a wall from the outside, of the planes
-// parallel to the frame's support (within 10 degrees once refitted; seen from the side, a near
-// wall's outer face holds more samples than the floor), where the region encloses it: at most half
-// of the region's border with the outside (valid pixels off the mask) is floor. A slab's top, or a
-// sagging floor that bulges in front of the plane fitted to it, runs out to that border; a bin's
-// floor ends at its walls. The floor's pixels are then off the objects, and what stands in front of
+// form one region in front of the table. Its floor is the support among the region's grid
+// samples, of the planes parallel to the frame's support within 10 degrees (seen from the side, a
+// near wall's outer face holds more samples than the floor): fit_support_plane's draws, or where
+// they find none, fit_parallel_plane's planes through each sample (3 of whose inliers must lie
+// farther than half a wall from the outside). It is the floor where the region encloses it: at
+// most half of the region's border with the outside (valid pixels off the mask) is floor. A
+// slab's top, or a sagging floor that bulges in front of the plane fitted to it, runs out to that
+// border; a bin's floor ends at its walls. The floor's pixels are then off the objects, and what stands in front of
 // it splits into pieces: those on the region's border are the container's walls and rims
 // (fixture() is true), the others its objects. A region that runs off the image encloses nothing
 // that is known, its outline going on beyond the frame: it is no container. That is the ring of
@@ -132,6 +133,7 @@ private:
     double median_depth(const Region& g);
     std::optional<SupportPlane> container_floor(const Region& g);
     void mark_outside(const Region& g);
+    void mark_interior_samples();
     void trace_outline();
     bool runs_off_image(const Region& g) const;  // whether it reaches an edge of the image
     bool touches_outside(int r, int c) const;
@@ -161,6 +163,7 @@ private:
     std::vector<int> stack_;            // the flood's runs to look beside: (row, first column, last column)
     std::vector<Region> regions_;       // index 0 unused
     std::vector<PlaneSample> samples_;  // a region's grid samples, for its floor
+    std::vector<bool> interior_;        // whether each lies farther than half a wall from the outside
     std::vector<int> region_runs_;      // a region's runs while split_at_steps floods it again
     std::vector<double> depths_;        // a region's depths, for their median
     // A container's pixels in front of its floor, on its floor plan (mark_walls).

@@ -70,13 +70,15 @@ SupportPlane fit_support_plane(const std::vector<PlaneSample>& samples, int step
 // always found: from a camera 60 degrees off vertical a bin's floor held 11 of its 131 samples,
 // fit_support_plane's draws of three anywhere came up on it about once in 1,700, and its 200
 // draws found it by luck. A plane is taken only where its inliers spread off a line (a row of
-// samples at one height, a seam or the foot of a face, is no surface) and `admits` admits their
-// own least-squares plane (across a floor tilted too far, a parallel plane's inliers are a band,
-// whose own plane tilts with the floor). The best is refitted on its inliers while that holds
-// more, may still be the support and is admitted: a floor that tilts a little from the reference
-// is found so. found = false where `reference` is not, or no parallel plane may be the support.
+// samples at one height, a seam or the foot of a face, is no surface), 3 of them are `interior`
+// where that is given (one flag a sample; std::invalid_argument for another count), and `admits`
+// admits their own least-squares plane (across a floor tilted too far, a parallel plane's inliers
+// are a band, whose own plane tilts with the floor). The best is refitted on its inliers while
+// that holds more, may still be the support and is admitted: a floor that tilts a little from the
+// reference is found so. found = false where `reference` is not, or no parallel plane may be the support.
 SupportPlane fit_parallel_plane(const std::vector<PlaneSample>& samples, int step, const SupportPlane& reference,
-                                double tolerance_m, const std::function<bool(const SupportPlane&)>& admits = {});
+                                double tolerance_m, const std::function<bool(const SupportPlane&)>& admits = {},
+                                const std::vector<bool>& interior = {});
 
 // The same over a grid of ~1500 valid pixels of the image (support_grid_step apart).
 SupportPlane fit_support_plane(const DepthView& depth, double tolerance_m,
