@@ -123,8 +123,8 @@ def test_grasps_on_a_real_frame_lie_on_its_objects(name):
 # No rule is in pixels of one camera: the same frames at 0.5, 0.75 and 2 times their resolution
 # (320 x 240, 480 x 360 and 1280 x 960) still put 95% of their grasps on an object (all of them,
 # measured), and at least nine of the ten tabletop frames get one (the 90%; the white bowl
-# gets none at 0.5 and 0.75). A box standing on a real table, joined to the seam between two
-# tables, once lost its grasps at 0.5 and 0.75: its foot, level with a floor, was taken for one.
+# gets none at 0.5 and 0.75). A variant of session 26's container floor lost three tabletop frames'
+# grasps at 0.5 or 0.75; on the one traced, a standing box's foot, level with a floor, passed for one.
 @pytest.mark.parametrize("scale", [0.5, 0.75, 2.0])
 def test_grasps_on_a_real_frame_at_another_resolution_lie_on_its_objects(scale):
     grasps_on, grasps_all, tabletop_with_grasps = 0, 0, 0

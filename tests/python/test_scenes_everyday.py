@@ -269,8 +269,8 @@ def test_no_grasp_lies_across_a_bins_walls_seen_from_60_degrees(index):
     # of the bin's 131-139 grid samples, and the floor fit's 200 draws of three found it only by
     # luck. Where they did not, the bin stayed one region, smaller than max_object_size_m at the
     # candidates' depth, and grasps 9-10 mm wide lay across its walls (scene 2: all six top grasps).
-    # The floor is now fitted through every sample at the table's normal (fit_parallel_plane), and
-    # every grasp's centre lies on an object.
+    # Where the draws miss it, the floor is now fitted through every sample at the table's normal
+    # (fit_parallel_plane), and every grasp's centre lies on an object.
     frame = render_scene(scene_spec(index, 0, ("bin",)), "fixed60")
     grasps = gf.find_grasp(frame.depth, None, camera=frame.intrinsics.to_camera(), n_best=2 * len(frame.objects))
     masks = object_masks(frame)
